@@ -57,7 +57,7 @@ def test_arguments_table_matches_the_signature(cls):
 def test_action_table_matches_both_action_modes(cls):
     head, rows = table(section(cls, "Action Space"))
     t_max = inspect.signature(cls.__init__).parameters["max_jaw_torque_n_m"].default
-    sym = {"-T_max": -t_max, "T_max": t_max}
+    sym = {"-T_max": -t_max, "T_max": t_max, "e_max": 1.0}  # e_max: max_excitation, default (1, 1)
     norm = cls().action_space
     raw = cls(action_mode="raw").action_space
     assert norm == gym.spaces.Box(-1.0, 1.0, (3,), np.float32) and len(rows) == 3

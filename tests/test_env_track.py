@@ -169,6 +169,24 @@ def test_passive_action_sends_the_bottom_of_the_excitation_range():
     assert info["excitation_gg"] == 0.5 and info["excitation_hg"] == 0.5
 
 
+def test_max_excitation_rescales_normalized_actions_and_bounds_raw_ones():
+    env = gym.make(ENV_ID, max_excitation=(0.4, 0.1))
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([0.0, 0.0, 1.0], np.float32))
+    assert info["excitation_gg"] == 0.2 and info["excitation_hg"] == 0.1
+    _, _, _, _, info = env.step(PASSIVE)
+    assert info["excitation_gg"] == 0.0 and info["excitation_hg"] == 0.0
+    raw = gym.make(ENV_ID, action_mode="raw", max_excitation=(0.4, 0.1))
+    assert raw.action_space.high[1:].tolist() == [np.float32(0.4), np.float32(0.1)]
+    raw.reset(seed=0)
+    _, _, _, _, info = raw.step(np.array([0.0, 0.9, 0.05], np.float32))
+    assert info["excitation_gg"] == 0.4 and info["excitation_hg"] == float(np.float32(0.05))
+    # The default full range gives the same episode as before the option existed.
+    a = rollout(gym.make(ENV_ID), [np.array([0.3, -0.2, -0.9], np.float32)] * 30, seed=3)
+    b = rollout(gym.make(ENV_ID, max_excitation=(1.0, 1.0)), [np.array([0.3, -0.2, -0.9], np.float32)] * 30, seed=3)
+    assert same(a, b)
+
+
 def test_reward_is_exactly_the_sum_of_its_weighted_terms(random_actions):
     env = gym.make(ENV_ID, tongue_weight=2.0, jaw_weight=0.5, gape_weight=3.0, effort_weight=0.2,
                    torque_weight=0.3)
@@ -354,6 +372,9 @@ def test_bad_arguments_name_the_argument():
                       ({"action_mode": "x"}, "action_mode"), ({"tongue_weight": -1}, "tongue_weight"),
                       ({"lookahead_s": (0.0015,)}, "lookahead_s"), ({"plant": "no-such"}, "plant"),
                       ({"muscle_strength_range": (1.2, 0.8)}, "muscle_strength_range"),
+                      ({"max_excitation": (0.5, 0.0)}, r"max_excitation\[1\]"),
+                      ({"max_excitation": (1.5, 0.5)}, r"max_excitation\[0\]"),
+                      ({"max_excitation": 0.5}, "max_excitation"),
                       ({"render_mode": "human"}, "render_mode")]:
         with pytest.raises(ValueError, match=match):
             TongueTrackEnv(**kw)

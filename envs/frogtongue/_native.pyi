@@ -171,6 +171,7 @@ def env_batch_new(
     n_substeps: int,
     action_mode: str,
     max_jaw_torque_n_m: float,
+    max_excitation: tuple[float, float],
     max_speed_rad_s: float,
     weights: dict[str, float],
     lookahead_steps: Sequence[int],

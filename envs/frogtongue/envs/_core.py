@@ -61,6 +61,19 @@ def value_range(name: str, value: Any, *, positive: bool = False) -> tuple:
     return (lo, hi)
 
 
+def excitation_bounds(value: Any) -> tuple:
+    """``max_excitation``: a (GG, HG) pair, each in (0, 1]."""
+    try:
+        gg, hg = value
+    except (TypeError, ValueError):
+        raise InputError(f"max_excitation: expected a (GG, HG) pair, got {value!r}") from None
+    out = (number("max_excitation[0]", gg), number("max_excitation[1]", hg))
+    for j, v in enumerate(out):
+        if not 0.0 < v <= 1.0:
+            raise InputError(f"max_excitation[{j}]: must be in (0, 1], got {v}")
+    return out
+
+
 def resolve_plant(plant: Any) -> Plant:
     """A preset name, a TOML path, a :class:`~frogtongue.Plant` or a parameter dict."""
     if isinstance(plant, Plant):
@@ -145,6 +158,7 @@ class EnvSetup:
     physics_substeps: int
     action_mode: str
     max_jaw_torque_n_m: float
+    max_excitation: tuple
     max_speed_rad_s: float
     weights: dict
     muscle_strength_range: tuple
@@ -183,7 +197,7 @@ class EnvSetup:
         refs = [(t0, tg, m) for t0, tg, m in zip(self.reference_start_s, self.reference_targets, self.reference_model)]
         return _native.env_batch_new(
             [p._native for p in self.plants], self.task, int(num_envs), self.physics_dt_s, self.physics_substeps,
-            self.action_mode, self.max_jaw_torque_n_m, self.max_speed_rad_s, dict(self.weights),
+            self.action_mode, self.max_jaw_torque_n_m, tuple(self.max_excitation), self.max_speed_rad_s, dict(self.weights),
             list(self.lookahead_steps), bool(self.terminate_at_reference_end), float(self.contact_radius_m),
             int(self.episode_steps), float(self.start_time_s), self.prey_box_m, refs, num_threads,
         )
@@ -200,6 +214,7 @@ def _common(kw: dict) -> dict:
     return dict(
         control_dt_s=dt, physics_substeps=int(sub), action_mode=mode,
         max_jaw_torque_n_m=number("max_jaw_torque_n_m", kw["max_jaw_torque_n_m"], positive=True),
+        max_excitation=excitation_bounds(kw["max_excitation"]),
         max_speed_rad_s=number("max_speed_rad_s", kw["max_speed_rad_s"], positive=True),
         muscle_strength_range=value_range("muscle_strength_range", kw["muscle_strength_range"], positive=True),
         segment_mass_range=value_range("segment_mass_range", kw["segment_mass_range"], positive=True),
@@ -292,8 +307,9 @@ class BatchDriver:
         if setup.action_mode == "normalized":
             self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         else:
+            e_gg, e_hg = setup.max_excitation
             self.action_space = spaces.Box(np.array([-t_max, 0.0, 0.0], dtype=np.float32),
-                                           np.array([t_max, 1.0, 1.0], dtype=np.float32), dtype=np.float32)
+                                           np.array([t_max, e_gg, e_hg], dtype=np.float32), dtype=np.float32)
         self.trial_of_env = [None] * self.num_envs
         self.was_reset = np.zeros(self.num_envs, dtype=bool)
         self.step_of_env = np.zeros(self.num_envs, dtype=np.int64)

@@ -33,10 +33,11 @@ class PreyStrikeEnv(FrogtongueEnv):
     | Num | Action         | Min | Max | Raw min  | Raw max | Raw unit |
     |-----|----------------|-----|-----|----------|---------|----------|
     | 0   | jaw torque     | -1  | 1   | -T_max   | T_max   | N·m      |
-    | 1   | GG excitation  | -1  | 1   | 0        | 1       | 1        |
-    | 2   | HG excitation  | -1  | 1   | 0        | 1       | 1        |
+    | 1   | GG excitation  | -1  | 1   | 0        | e_max   | 1        |
+    | 2   | HG excitation  | -1  | 1   | 0        | e_max   | 1        |
 
-    torque = a₀·T_max, excitation = (a + 1)/2: **−1 is a silent muscle**, 0 is half excitation,
+    torque = a₀·T_max, excitation = (a + 1)/2 · e_max (``max_excitation``, default 1):
+    **−1 is a silent muscle**, 0 is half of e_max,
     so a "passive" controller sends ``[0, -1, -1]``. Actions are clipped to the box, then the
     excitations drive the activation dynamics (nothing bypasses them); NaN raises ``ValueError``
     naming the entry. HG excitation above about 0.05 (action above −0.9) during protraction rips
@@ -118,6 +119,7 @@ class PreyStrikeEnv(FrogtongueEnv):
     | physics_substeps           | int                      | `10`             | RK4 substeps per control step |
     | action_mode                | str                      | `"normalized"`   | "normalized" (Box(−1, 1)) or "raw" (N·m and excitation 0..1) |
     | max_jaw_torque_n_m         | float                    | `0.0001`         | T_max: jaw torque at action ±1 and the raw torque bound (N·m) |
+    | max_excitation             | (float, float)           | `(1.0, 1.0)`     | e_max of (GG, HG), each in (0, 1]: the excitation at action +1 and the raw bound |
     | episode_duration_s         | float                    | `0.15`           | episode length (s) |
     | distance_weight            | float                    | `1.0`            | weight of the tip-to-prey distance (per cm) |
     | success_bonus              | float                    | `10.0`           | reward on contact |
@@ -147,6 +149,7 @@ class PreyStrikeEnv(FrogtongueEnv):
         physics_substeps: int = 10,
         action_mode: str = "normalized",
         max_jaw_torque_n_m: float = 0.0001,
+        max_excitation: tuple = (1.0, 1.0),
         episode_duration_s: float = 0.15,
         distance_weight: float = 1.0,
         success_bonus: float = 10.0,
@@ -166,7 +169,7 @@ class PreyStrikeEnv(FrogtongueEnv):
     ) -> None:
         kwargs = dict(
             plant=plant, control_dt_s=control_dt_s, physics_substeps=physics_substeps, action_mode=action_mode,
-            max_jaw_torque_n_m=max_jaw_torque_n_m, episode_duration_s=episode_duration_s,
+            max_jaw_torque_n_m=max_jaw_torque_n_m, max_excitation=max_excitation, episode_duration_s=episode_duration_s,
             distance_weight=distance_weight, success_bonus=success_bonus, effort_weight=effort_weight,
             torque_weight=torque_weight, contact_radius_m=contact_radius_m,
             prey_distance_range_m=prey_distance_range_m, prey_angle_range_rad=prey_angle_range_rad,

@@ -36,17 +36,20 @@ class TongueTrackEnv(FrogtongueEnv):
     | Num | Action         | Min | Max | Raw min  | Raw max | Raw unit |
     |-----|----------------|-----|-----|----------|---------|----------|
     | 0   | jaw torque     | -1  | 1   | -T_max   | T_max   | N·m      |
-    | 1   | GG excitation  | -1  | 1   | 0        | 1       | 1        |
-    | 2   | HG excitation  | -1  | 1   | 0        | 1       | 1        |
+    | 1   | GG excitation  | -1  | 1   | 0        | e_max   | 1        |
+    | 2   | HG excitation  | -1  | 1   | 0        | e_max   | 1        |
 
     Normalized actions map linearly: torque = a₀·T_max (``max_jaw_torque_n_m``), excitation =
-    (a + 1)/2, so **−1 is a silent muscle and 0 is half excitation**: a "passive" or "zero"
-    controller must send ``[0, -1, -1]``, not zeros. Actions outside the box are clipped to it
+    (a + 1)/2 · e_max (``max_excitation``, default 1 for both muscles), so **−1 is a silent
+    muscle and 0 is half of e_max**: a "passive" or "zero" controller must send ``[0, -1, -1]``,
+    not zeros. Actions outside the box are clipped to it
     (both modes), then the excitations drive the activation dynamics dA/dt = (C − A)(k₁C + k₂);
     nothing sets an activation directly. The applied (clipped) values are in ``info``. A NaN
     action raises ``ValueError`` naming the entry. Beware HG: it is ~45× stronger than GG, and
     an HG excitation above about 0.05 (normalized action above −0.9) while the tongue
-    protracts rips the mouth open or stops the tongue flip (DESIGN §2.7).
+    protracts rips the mouth open or stops the tongue flip (DESIGN §2.7): ``max_excitation``
+    below 1 (``agents/configs`` train with ``(0.4, 0.1)``) spends the action range on the
+    excitations a strike uses, and a policy at action 0 then starts near the EMG levels.
 
     ## Observation Space
 
@@ -148,6 +151,7 @@ class TongueTrackEnv(FrogtongueEnv):
     | physics_substeps           | int                      | `10`             | RK4 substeps per control step (0.1 ms each by default) |
     | action_mode                | str                      | `"normalized"`   | "normalized" (Box(−1, 1)) or "raw" (N·m and excitation 0..1) |
     | max_jaw_torque_n_m         | float                    | `0.0001`         | T_max: jaw torque at action ±1 and the raw torque bound (N·m; 1000 dyn·cm) |
+    | max_excitation             | (float, float)           | `(1.0, 1.0)`     | e_max of (GG, HG), each in (0, 1]: the excitation at action +1 and the raw bound |
     | tongue_weight              | float                    | `1.0`            | weight of the squared tongue-tip error (per cm²) |
     | jaw_weight                 | float                    | `1.0`            | weight of the squared jaw-tip error (per cm²) |
     | gape_weight                | float                    | `1.0`            | weight of the squared gape error (per rad²) |
@@ -177,6 +181,7 @@ class TongueTrackEnv(FrogtongueEnv):
         physics_substeps: int = 10,
         action_mode: str = "normalized",
         max_jaw_torque_n_m: float = 0.0001,
+        max_excitation: tuple = (1.0, 1.0),
         tongue_weight: float = 1.0,
         jaw_weight: float = 1.0,
         gape_weight: float = 1.0,
@@ -195,7 +200,7 @@ class TongueTrackEnv(FrogtongueEnv):
     ) -> None:
         kwargs = dict(
             trials=trials, plant=plant, control_dt_s=control_dt_s, physics_substeps=physics_substeps,
-            action_mode=action_mode, max_jaw_torque_n_m=max_jaw_torque_n_m, tongue_weight=tongue_weight,
+            action_mode=action_mode, max_jaw_torque_n_m=max_jaw_torque_n_m, max_excitation=max_excitation, tongue_weight=tongue_weight,
             jaw_weight=jaw_weight, gape_weight=gape_weight, effort_weight=effort_weight,
             torque_weight=torque_weight, lookahead_s=tuple(lookahead_s),
             terminate_at_reference_end=terminate_at_reference_end, muscle_strength_range=muscle_strength_range,

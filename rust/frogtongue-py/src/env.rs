@@ -47,7 +47,7 @@ fn take(weights: &mut HashMap<String, f64>, key: &str) -> Result<f64, InputError
 /// name; `references` are (start_time_s, targets (K, 5), model index) for "track".
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (plants, task, n_envs, physics_dt_s, n_substeps, action_mode, max_jaw_torque_n_m, max_speed_rad_s,
+#[pyo3(signature = (plants, task, n_envs, physics_dt_s, n_substeps, action_mode, max_jaw_torque_n_m, max_excitation, max_speed_rad_s,
                     weights, lookahead_steps, terminate_at_end, contact_radius_m, episode_steps, start_time_s,
                     prey_box_m, references, num_threads=None))]
 fn env_batch_new(
@@ -59,6 +59,7 @@ fn env_batch_new(
     n_substeps: usize,
     action_mode: &str,
     max_jaw_torque_n_m: f64,
+    max_excitation: [f64; 2],
     max_speed_rad_s: f64,
     weights: HashMap<String, f64>,
     lookahead_steps: Vec<usize>,
@@ -112,7 +113,7 @@ fn env_batch_new(
         if let Some(k) = w.keys().next() {
             return Err(InputError::new(k.clone(), "is not a weight of this task").into());
         }
-        let cfg = EnvConfig { physics_dt_s, n_substeps, action_mode: mode, max_jaw_torque_n_m, max_speed_rad_s, task };
+        let cfg = EnvConfig { physics_dt_s, n_substeps, action_mode: mode, max_jaw_torque_n_m, max_excitation, max_speed_rad_s, task };
         EnvBatch::new(cfg, models, refs, n_envs, num_threads)
     })?;
     let (n, d, w) = (batch.n_envs(), batch.obs_len(), batch.info_len());

@@ -39,9 +39,9 @@ pub const UNBOUNDED: f64 = f32::MAX as f64;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ActionMode {
-    /// Box(−1, 1): torque = a₀·T_max, excitation = (a + 1)/2 (linear; −1 is silent).
+    /// Box(−1, 1): torque = a₀·T_max, excitation = (a + 1)/2 · e_max (linear; −1 is silent).
     Normalized,
-    /// Physical units: torque in N·m within ±T_max, excitation in [0, 1].
+    /// Physical units: torque in N·m within ±T_max, excitation in [0, e_max].
     Raw,
 }
 
@@ -91,6 +91,10 @@ pub struct EnvConfig {
     pub action_mode: ActionMode,
     /// T_max (N·m): the jaw torque at action ±1 (normalized) and the raw torque bound.
     pub max_jaw_torque_n_m: f64,
+    /// e_max per action muscle `[GG, HG]`, in (0, 1]: the excitation at action +1 (normalized)
+    /// and the raw upper bound. Below 1 it gives the policy a finer grip on a strong muscle
+    /// (HG is ~45× GG) without changing the plant; `[1, 1]` is the full range.
+    pub max_excitation: [f64; 2],
     pub max_speed_rad_s: f64,
     pub task: Task,
 }
@@ -120,6 +124,11 @@ impl EnvConfig {
             return Err(InputError::new("physics_substeps", "must be >= 1"));
         }
         pos("max_jaw_torque_n_m", self.max_jaw_torque_n_m)?;
+        for (j, &e) in self.max_excitation.iter().enumerate() {
+            if !(e > 0.0 && e <= 1.0) {
+                return Err(InputError::new(format!("max_excitation[{j}]"), format!("must be in (0, 1], got {e}")));
+            }
+        }
         pos("max_speed_rad_s", self.max_speed_rad_s)?;
         match &self.task {
             Task::Track(t) => {
@@ -808,13 +817,14 @@ impl EnvBatch {
 #[inline]
 fn apply_action(cfg: &EnvConfig, act: &[f32], muscles: [usize; 2], held: &mut HeldInputs) {
     let t_max = cfg.max_jaw_torque_n_m;
+    let [m_gg, m_hg] = cfg.max_excitation;
     let a: [f64; 3] = [act[0] as f64, act[1] as f64, act[2] as f64];
     let (tau, e) = match cfg.action_mode {
         ActionMode::Normalized => {
             let c = a.map(|v| v.clamp(-1.0, 1.0));
-            (c[0] * t_max, [(c[1] + 1.0) * 0.5, (c[2] + 1.0) * 0.5])
+            (c[0] * t_max, [(c[1] + 1.0) * 0.5 * m_gg, (c[2] + 1.0) * 0.5 * m_hg])
         }
-        ActionMode::Raw => (a[0].clamp(-t_max, t_max), [a[1].clamp(0.0, 1.0), a[2].clamp(0.0, 1.0)]),
+        ActionMode::Raw => (a[0].clamp(-t_max, t_max), [a[1].clamp(0.0, m_gg), a[2].clamp(0.0, m_hg)]),
     };
     held.jaw_torque_n_m = tau;
     held.excitation[muscles[0]] = e[0];
@@ -982,6 +992,7 @@ mod tests {
             n_substeps: 10,
             action_mode: ActionMode::Normalized,
             max_jaw_torque_n_m: 1e-4,
+            max_excitation: [1.0, 1.0],
             max_speed_rad_s: 1e5,
             task: Task::Track(TrackTask {
                 tongue_weight: 1.0,
@@ -1022,6 +1033,32 @@ mod tests {
 
     fn step(b: &mut EnvBatch, bf: &mut Bufs, actions: &[f32]) {
         b.step(actions, None, &mut bf.obs, &mut bf.reward, &mut bf.term, &mut bf.trunc, &mut bf.info).unwrap();
+    }
+
+    #[test]
+    fn max_excitation_scales_normalized_actions_and_bounds_raw_ones() {
+        let model = Model::preset("litoria-caerulea").unwrap();
+        for (mode, act, want) in [
+            (ActionMode::Normalized, [0.0f32, 0.0, 1.0], [0.2, 0.1]),
+            (ActionMode::Normalized, [0.0, -1.0, 3.0], [0.0, 0.1]),
+            (ActionMode::Raw, [0.0, 0.9, 0.05], [0.4, 0.05f32 as f64]),
+        ] {
+            let mut cfg = track_cfg();
+            cfg.action_mode = mode;
+            cfg.max_excitation = [0.4, 0.1];
+            let mut b = EnvBatch::new(cfg, vec![model.clone()], vec![reference(5)], 1, None).unwrap();
+            let mut bf = bufs(&b);
+            b.reset(0, spec(), &mut bf.obs).unwrap();
+            step(&mut b, &mut bf, &act);
+            assert_eq!([bf.info[8], bf.info[9]], want, "{mode:?} {act:?}");
+        }
+        for bad in [[0.0, 1.0], [1.0, 1.5], [f64::NAN, 1.0]] {
+            let mut cfg = track_cfg();
+            cfg.max_excitation = bad;
+            let err = EnvBatch::new(cfg, vec![model.clone()], vec![reference(5)], 1, None).err().unwrap();
+            let j = if bad[0] > 0.0 && bad[0] <= 1.0 { 1 } else { 0 };
+            assert!(err.to_string().contains(&format!("max_excitation[{j}]")), "{err}");
+        }
     }
 
     #[test]
