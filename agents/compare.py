@@ -1,6 +1,6 @@
 """Learned controllers vs the paper's open-loop EMG control on held-out trials.
 
-    python -m agents.compare [--quick] [--out DIR] [--seeds N] [--load DIR]
+    python -m agents.compare [--quick] [--out DIR] [--seeds N] [--load DIR] [--jobs J]
 
 Controllers: ``random`` (uniform actions), ``zero`` (torque 0, both muscles at the bottom of
 their excitation range: action ``[0, -1, -1]``, DESIGN §2.7), ``openloop`` (the paper's model:
@@ -28,6 +28,7 @@ import csv
 import datetime
 import json
 import math
+import os
 import pathlib
 import platform
 import sys
@@ -41,8 +42,10 @@ from .train import EVAL_TRIALS, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials
 CONTROLLERS = ("random", "zero", "openloop", "ppo", "sac")
 SERIES = ("gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y")
 SUCCESS_TONGUE_RMSE_M = 0.002
+#: Env arguments of a trained policy that evaluation keeps: they map actions to inputs and change no reward.
+ACTION_KWARGS = ("max_excitation",)
 BUDGETS = {
-    "default": {"ppo_steps": 100_000, "sac_steps": 20_000, "fit_population": 24, "fit_generations": 20,
+    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 24, "fit_generations": 20,
                 "gif_frames": 60},
     "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "gif_frames": 8},
 }
@@ -68,10 +71,17 @@ class _Random:
 
 
 def rollout(policy, trial, seed: int, raw: bool = False) -> dict:
-    """One TongueTrack episode on ``trial``: return, the paths and the applied inputs per step."""
+    """One TongueTrack episode on ``trial``: return, the paths and the applied inputs per step.
+
+    Every controller meets the same env (default reward, no randomization); of a policy's own
+    training ``env_kwargs`` only those of :data:`ACTION_KWARGS` are applied (the action mapping
+    it learned, which changes no reward term).
+    """
     import gymnasium as gym
 
-    env = gym.make(TRACK, trials=[trial], action_mode="raw" if raw else "normalized")
+    own = dict(getattr(policy, "env_kwargs", None) or {})
+    kw = {k: v for k, v in own.items() if k in ACTION_KWARGS}
+    env = gym.make(TRACK, trials=[trial], action_mode="raw" if raw else "normalized", **kw)
     s = env.unwrapped.observation_structure
     idx = [s[k] for k in ("gape", "jaw_tip_x", "jaw_tip_y", "tongue_tip_x", "tongue_tip_y")]
     obs, info = env.reset(seed=seed)
@@ -230,9 +240,46 @@ def _result_from_rollout(ro: dict, plant):
                           excitation_rate_hz=1000.0, excitation_start_s=t0, output_rate_hz=500.0)
 
 
+def _train_job(job: dict) -> tuple:
+    """One (algo, seed) training run; module level so a worker process can run it."""
+    t0 = time.perf_counter()
+    train(**job)
+    return job["algo"], job["seed"], time.perf_counter() - t0
+
+
+def train_all(jobs: list, n_jobs: int, log) -> None:
+    """Run the training jobs, ``n_jobs`` at a time in worker processes (1: in this process).
+
+    Each job is seeded and single-threaded (torch on one thread, the native batch on one thread
+    when run in parallel), so the saved policies do not depend on ``n_jobs``.
+    """
+    if n_jobs <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            algo, seed, dt = _train_job(job)
+            log(f"trained {algo} seed {seed}: {job['timesteps']} steps in {dt:.1f} s")
+        return
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")  # no fork after torch / rayon thread pools exist
+    with cf.ProcessPoolExecutor(max_workers=n_jobs, mp_context=ctx) as pool:
+        futures = [pool.submit(_train_job, dict(job, num_threads=1)) for job in jobs]
+        for f in cf.as_completed(futures):
+            algo, seed, dt = f.result()
+            log(f"trained {algo} seed {seed} in {dt:.1f} s (worker)")
+
+
+def default_jobs() -> int:
+    """Worker processes for training: the usable cores (at least 1)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: Optional[str] = None,
         controllers=CONTROLLERS, eval_trials=EVAL_TRIALS, train_trials=TRAIN_TRIALS, budget: Optional[dict] = None,
-        verbose: bool = True, argv=None) -> dict:
+        verbose: bool = True, argv=None, jobs: Optional[int] = None) -> dict:
     import frogtongue
     from frogtongue.animate import animate
     from frogtongue.fit import fit_trial, plant_for_trial, simulate_fit
@@ -246,19 +293,19 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     outp.mkdir(parents=True, exist_ok=True)
     trials = trials_by_id(eval_trials)
     log = (lambda *a: print(*a, file=sys.stderr, flush=True)) if verbose else (lambda *a: None)
-    policies = {}
-    for algo in ("ppo", "sac"):
-        if algo not in controllers:
-            continue
-        for s in range(seeds):
-            folder = (pathlib.Path(load) if load else outp / "policies") / f"{algo}_s{s}"
-            if not load:
-                t0 = time.perf_counter()
-                train(algo, TRACK, timesteps=b[f"{algo}_steps"], seed=s, out=str(folder), train_trials=train_trials,
-                      eval_trials=eval_trials, overrides=QUICK_OVERRIDES[algo] if quick else None,
-                      checkpoints=not quick, progress_bar=False)
-                log(f"trained {algo} seed {s}: {b[f'{algo}_steps']} steps in {time.perf_counter() - t0:.1f} s")
-            policies[(algo, s)] = LoadedPolicy(folder, algo)
+    policies, train_jobs = {}, []
+    learned = [a for a in ("ppo", "sac") if a in controllers]
+    folder_of = {(a, s): (pathlib.Path(load) if load else outp / "policies") / f"{a}_s{s}"
+                 for a in learned for s in range(seeds)}
+    if not load:
+        for (algo, s), folder in folder_of.items():
+            train_jobs.append(dict(algo=algo, env_id=TRACK, timesteps=b[f"{algo}_steps"], seed=s, out=str(folder),
+                                   train_trials=list(train_trials), eval_trials=list(eval_trials),
+                                   overrides=QUICK_OVERRIDES[algo] if quick else None, checkpoints=not quick,
+                                   progress_bar=False))
+        train_all(train_jobs, default_jobs() if jobs is None else int(jobs), log)
+    for key, folder in folder_of.items():
+        policies[key] = LoadedPolicy(folder, key[0])
     rows, rollouts, fits = [], {}, {}
     for tr in trials:
         for s in range(seeds):
@@ -303,6 +350,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
         gifs.append("strike_ppo.gif")
     cmd = "python -m agents.compare " + " ".join(argv if argv is not None else sys.argv[1:])
     settings = {"command": cmd.strip(), "quick": quick, "seeds": seeds, "load": load, "budget": b,
+                "training_jobs": (default_jobs() if jobs is None else int(jobs)) if train_jobs else 0,
                 "train_trials": list(train_trials), "eval_trials": list(eval_trials), "controllers": list(controllers),
                 "success": f"tongue-tip RMSE < {SUCCESS_TONGUE_RMSE_M * 1e3:.0f} mm",
                 "ci": "95 % Student t over seeds of the per-seed mean over held-out trials",
@@ -336,13 +384,17 @@ def main(argv=None) -> int:
     p.add_argument("--ppo-steps", type=int, default=None)
     p.add_argument("--sac-steps", type=int, default=None)
     p.add_argument("--controllers", default=",".join(CONTROLLERS))
+    p.add_argument("--jobs", type=int, default=None,
+                   help="training processes at once (default: the usable cores); results do not depend on it")
     a = p.parse_args(argv)
     budget = {k: v for k, v in (("ppo_steps", a.ppo_steps), ("sac_steps", a.sac_steps)) if v is not None}
     ctrl = tuple(c for c in a.controllers.split(",") if c)
     bad = set(ctrl) - set(CONTROLLERS)
     if bad:
         p.error(f"--controllers: unknown {sorted(bad)}; choose from {CONTROLLERS}")
-    run(a.out, quick=a.quick, seeds=a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv)
+    if a.jobs is not None and a.jobs < 1:
+        p.error("--jobs: must be >= 1")
+    run(a.out, quick=a.quick, seeds=a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs)
     return 0
 
 

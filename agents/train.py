@@ -3,7 +3,15 @@
     python -m agents.train --algo ppo --env frogtongue/TongueTrack-v0 [--timesteps N] [--seed S]
         [--out DIR] [--train-trials L-1_t1,...] [--eval-trials L-1_t3,...] [--config FILE]
 
-Hyperparameters come from ``agents/configs/{algo}.yml`` (RL-Zoo format, one entry per env id).
+Hyperparameters come from ``agents/configs/{algo}.yml`` (RL-Zoo format, one entry per env id),
+including RL-Zoo's ``env_kwargs`` (passed to the training and eval envs and saved in
+``train.json``, so evaluation rebuilds the same action mapping) and one key of our own,
+``action_init``: the policy's initial mean action in the env's normalized action space (the
+last layer's weights are shrunk 100× and its bias set so the untrained policy sends that action
+whatever it observes; PPO/A2C: the mean itself, SAC: atanh of it, before the tanh squash).
+``[0, -1, -1]`` starts at the passive plant (no torque, both muscles silent) instead of SB3's
+default mean 0, which is half of each muscle's excitation range and an HG strong enough to stop
+the tongue flip: exploring from there PPO never finds the strike (docs/policies.md).
 The env is the native SB3 VecEnv (:class:`frogtongue.sb3.FrogtongueSB3VecEnv`) under VecMonitor
 and VecNormalize; the VecNormalize statistics are saved beside the policy (``vecnormalize.pkl``
 next to ``model.zip``). Checkpoints go to ``DIR/checkpoints``, an EvalCallback on the held-out
@@ -53,16 +61,21 @@ def trials_by_id(ids: Sequence[str]) -> list:
     return [have[i] for i in ids]
 
 
-def env_kwargs(env_id: str, trials: Optional[Sequence[str]]) -> dict:
-    return {"trials": trials_by_id(trials)} if env_id == TRACK and trials else {}
+def env_kwargs(env_id: str, trials: Optional[Sequence[str]], extra: Optional[dict] = None) -> dict:
+    kw = dict(extra or {})
+    if env_id == TRACK and trials:
+        kw["trials"] = trials_by_id(trials)
+    return kw
 
 
-def make_venv(env_id: str, n_envs: int, seed: int, trials=None, normalize: bool = True, training: bool = True):
+def make_venv(env_id: str, n_envs: int, seed: int, trials=None, normalize: bool = True, training: bool = True,
+              extra_kwargs: Optional[dict] = None, num_threads: Optional[int] = None):
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from frogtongue.sb3 import FrogtongueSB3VecEnv
 
-    venv = VecMonitor(FrogtongueSB3VecEnv(env_id, num_envs=n_envs, **env_kwargs(env_id, trials)))
+    venv = VecMonitor(FrogtongueSB3VecEnv(env_id, num_envs=n_envs, num_threads=num_threads,
+                                          **env_kwargs(env_id, trials, extra_kwargs)))
     venv.seed(seed)
     if normalize:
         venv = VecNormalize(venv, training=training, norm_obs=True, norm_reward=training, gamma=0.99)
@@ -81,12 +94,59 @@ def _hyper(cfg: dict) -> tuple:
     return n_envs, n_timesteps, normalize, policy, cfg
 
 
+def _env_extras(cfg: dict) -> tuple:
+    """Pop ``env_kwargs`` and ``action_init`` (not SB3 arguments) from a config entry."""
+    extra = cfg.pop("env_kwargs", None) or {}
+    if isinstance(extra, str):
+        extra = eval(extra, {"dict": dict})  # RL-Zoo convention
+    if "trials" in extra:
+        raise ValueError("env_kwargs: give trials with --train-trials/--eval-trials, not in the config")
+    init = cfg.pop("action_init", None)
+    if init is not None:
+        init = [float(v) for v in init]
+        if not all(-1.0 <= v <= 1.0 for v in init):
+            raise ValueError(f"action_init: every entry must be in [-1, 1], got {init}")
+    return dict(extra), init
+
+
+def set_initial_action(model, action: Sequence[float]) -> None:
+    """Make the untrained policy's mean action ``action`` (normalized) whatever it observes.
+
+    The last layer of the actor gets 1/100 of its weights (so the observation barely moves the
+    mean at first; gradients still flow) and the bias that gives ``action``: the mean itself for
+    PPO's Gaussian, atanh of it for SAC's tanh-squashed Gaussian (clipped to ±0.95 so the
+    squash stays trainable).
+    """
+    import torch
+
+    a = np.asarray(action, dtype=np.float32)
+    if a.shape != model.action_space.shape:
+        raise ValueError(f"action_init: expected {model.action_space.shape[0]} entries, got {a.size}")
+    policy = model.policy
+    if hasattr(policy, "action_net"):  # PPO / A2C
+        layer, bias = policy.action_net, a
+    elif hasattr(policy, "actor") and hasattr(policy.actor, "mu"):  # SAC
+        layer, bias = policy.actor.mu, np.arctanh(np.clip(a, -0.95, 0.95))
+    else:
+        raise ValueError(f"action_init: unsupported policy {type(policy).__name__}")
+    with torch.no_grad():
+        layer.weight.mul_(0.01)
+        layer.bias.copy_(torch.as_tensor(bias, dtype=layer.bias.dtype))
+    if hasattr(policy, "actor_target"):  # keep SAC's target actor (if any) in step
+        policy.actor_target.load_state_dict(policy.actor.state_dict())
+
+
 def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = None, seed: int = 0,
           out: str = "out/train", train_trials: Optional[Sequence[str]] = TRAIN_TRIALS,
           eval_trials: Optional[Sequence[str]] = EVAL_TRIALS, config: Optional[str] = None,
           overrides: Optional[dict] = None, n_envs: Optional[int] = None, eval_freq: Optional[int] = None,
-          checkpoints: bool = True, progress_bar: Optional[bool] = None, verbose: int = 0) -> dict:
-    """Train and save ``DIR/model.zip`` + ``DIR/vecnormalize.pkl``; returns paths and settings."""
+          checkpoints: bool = True, progress_bar: Optional[bool] = None, verbose: int = 0,
+          num_threads: Optional[int] = None) -> dict:
+    """Train and save ``DIR/model.zip`` + ``DIR/vecnormalize.pkl``; returns paths and settings.
+
+    ``num_threads``: threads of the native env batch (default: all cores); the result does not
+    depend on it (the batch is bit-identical on any thread count; torch runs on one thread).
+    """
     import torch
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
@@ -97,6 +157,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     torch.set_num_threads(1)
     cfg = load_config(algo, env_id, config)
     cfg.update(overrides or {})
+    extra, action_init = _env_extras(cfg)
     cfg_envs, cfg_steps, normalize, policy, hyper = _hyper(cfg)
     n_envs = n_envs or cfg_envs
     timesteps = int(timesteps or cfg_steps)
@@ -104,9 +165,11 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         train_trials = eval_trials = None
     out_dir = pathlib.Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    venv = make_venv(env_id, n_envs, seed, train_trials, normalize)
+    venv = make_venv(env_id, n_envs, seed, train_trials, normalize, extra_kwargs=extra, num_threads=num_threads)
     cls = {"ppo": PPO, "sac": SAC}[algo]
     model = cls(policy, venv, seed=seed, verbose=verbose, **hyper)
+    if action_init is not None:
+        set_initial_action(model, action_init)
     formats = ["csv"] + (["tensorboard"] if importlib.util.find_spec("tensorboard") else [])
     model.set_logger(configure(str(out_dir), formats))
     callbacks = []
@@ -115,7 +178,8 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
                                             save_path=str(out_dir / "checkpoints"), name_prefix=algo,
                                             save_vecnormalize=normalize))
     if eval_freq != 0:
-        eval_env = make_venv(env_id, 1, seed + 10_000, eval_trials, normalize, training=False)
+        eval_env = make_venv(env_id, 1, seed + 10_000, eval_trials, normalize, training=False, extra_kwargs=extra,
+                             num_threads=1)
         n_eval = len(eval_trials) if eval_trials else 5
         callbacks.append(EvalCallback(eval_env, n_eval_episodes=n_eval, best_model_save_path=str(out_dir),
                                       log_path=str(out_dir), eval_freq=max((eval_freq or timesteps // 4) // n_envs, 1),
@@ -138,6 +202,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     info = {"algo": algo, "env": env_id, "timesteps": timesteps, "seed": seed, "n_envs": n_envs,
             "train_trials": list(train_trials or []), "eval_trials": list(eval_trials or []),
             "hyperparameters": {k: (repr(v) if k == "policy_kwargs" else v) for k, v in hyper.items()},
+            "env_kwargs": extra, "action_init": action_init,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}
     (out_dir / "train.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     model.logger.close()
@@ -158,6 +223,8 @@ class LoadedPolicy:
         folder = pathlib.Path(folder)
         meta = json.loads((folder / "train.json").read_text(encoding="utf-8")) if (folder / "train.json").exists() else {}
         algo = algo or meta.get("algo", "ppo")
+        #: The env arguments the policy was trained with (e.g. ``max_excitation``): evaluate with them.
+        self.env_kwargs = dict(meta.get("env_kwargs") or {})
         self.model = {"ppo": PPO, "sac": SAC}[algo].load(folder / "model.zip", device="cpu")
         self.norm = None
         if (folder / "vecnormalize.pkl").exists():

@@ -21,7 +21,7 @@ from frogtongue.fit import fit_trial, simulate_fit  # noqa: E402
 
 from agents.compare import _Zero, rollout  # noqa: E402
 from agents.openloop import OpenLoopEMGPolicy  # noqa: E402
-from agents.train import LoadedPolicy, load_config, train, trials_by_id  # noqa: E402
+from agents.train import LoadedPolicy, load_config, make_venv, set_initial_action, train, trials_by_id  # noqa: E402
 
 
 @pytest.mark.parametrize("tid", ["L-1_t3", "L-2_t3"])
@@ -64,11 +64,66 @@ def test_configs_load():
             assert cfg["device"] == "cpu" and cfg["normalize"] is True
 
 
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_action_init_makes_the_untrained_policy_send_that_action(algo):
+    from stable_baselines3 import PPO, SAC
+
+    venv = make_venv("frogtongue/TongueTrack-v0", 2, 0, ["L-1_t1"], normalize=False)
+    model = {"ppo": PPO, "sac": SAC}[algo]("MlpPolicy", venv, seed=0, device="cpu")
+    target = np.array([0.3, -1.0, -1.0], np.float32)
+    set_initial_action(model, target)
+    want = target if algo == "ppo" else np.tanh(np.arctanh(np.clip(target, -0.95, 0.95)))  # SAC: tanh squash
+    rng = np.random.default_rng(0)
+    obs = rng.normal(0.0, 3.0, (64,) + venv.observation_space.shape).astype(np.float32)
+    act, _ = model.predict(obs, deterministic=True)
+    assert np.max(np.abs(act - want)) < 0.05, act[:3]
+    # without it SB3 starts near 0: half of each muscle's excitation range
+    fresh = {"ppo": PPO, "sac": SAC}[algo]("MlpPolicy", venv, seed=0, device="cpu")
+    assert np.max(np.abs(fresh.predict(obs, deterministic=True)[0][:, 1:] - want[1:])) > 0.3
+    with pytest.raises(ValueError, match="action_init"):
+        set_initial_action(model, [0.0, -1.0])
+    venv.close()
+
+
+def test_training_saves_env_kwargs_and_evaluation_applies_only_the_action_mapping(tmp_path):
+    tr = trials_by_id(["L-1_t1"])[0]
+    train("ppo", timesteps=500, seed=0, out=str(tmp_path), train_trials=["L-1_t1"], eval_trials=["L-1_t1"],
+                 checkpoints=False, progress_bar=False, eval_freq=0,
+                 overrides=dict(n_steps=64, batch_size=64, n_epochs=1, action_init=[0.0, 0.0, 1.0],
+                                env_kwargs={"max_excitation": (0.3, 0.05), "muscle_strength_range": (0.5, 0.6)}))
+    saved = json.loads((tmp_path / "train.json").read_text())
+    assert saved["env_kwargs"]["max_excitation"] == [0.3, 0.05] and saved["action_init"] == [0.0, 0.0, 1.0]
+    pol = LoadedPolicy(tmp_path)
+    ro = rollout(pol, tr, seed=0)
+    assert np.all(ro["inputs"][:, 1] <= 0.3) and np.all(ro["inputs"][:, 2] <= 0.05)
+    assert np.max(ro["inputs"][:, 2]) > 0.04  # the policy still asks for (nearly) all of HG's range
+    # the randomization it trained with is not applied at evaluation: same plant as any controller
+    import gymnasium as gym
+
+    env = gym.make("frogtongue/TongueTrack-v0", trials=[tr], max_excitation=(0.3, 0.05))
+    obs, _ = env.reset(seed=0)
+    assert sum(episode_rewards(pol, env, obs)) == ro["return"]
+    with pytest.raises(ValueError, match="action_init"):
+        train("ppo", timesteps=64, out=str(tmp_path / "bad"), checkpoints=False, progress_bar=False, eval_freq=0,
+              overrides=dict(n_steps=64, batch_size=64, action_init=[0.0, -2.0, -1.0]))
+
+
+def episode_rewards(pol, env, obs):
+    """Rewards of one episode of ``pol`` in ``env`` (from ``obs``)."""
+    done = False
+    while not done:
+        action, _ = pol.predict(obs, deterministic=True)
+        obs, r, term, trunc, _ = env.step(np.asarray(action, np.float32).reshape(3))
+        done = term or trunc
+        yield float(r)
+
+
 def test_ppo_smoke_beats_zero_on_training_trial(tmp_path):
     tr = trials_by_id(["L-2_t1"])[0]
-    train("ppo", timesteps=24_000, seed=0, out=str(tmp_path), train_trials=["L-2_t1"], eval_trials=["L-2_t1"],
-          checkpoints=False, progress_bar=False, eval_freq=0,
-          overrides=dict(n_steps=250, batch_size=500, learning_rate=2e-3))
+    # The shipped config (passive action_init, max_excitation); seeds 0-3 reach -910..-950 at
+    # 32k steps vs -1135 for zero here, so the margin absorbs torch's CPU-dependent rounding.
+    train("ppo", timesteps=32_000, seed=0, out=str(tmp_path), train_trials=["L-2_t1"], eval_trials=["L-2_t1"],
+          checkpoints=False, progress_bar=False, eval_freq=0)
     assert (tmp_path / "model.zip").exists() and (tmp_path / "vecnormalize.pkl").exists()
     learned = rollout(LoadedPolicy(tmp_path), tr, seed=0)["return"]
     zero = rollout(_Zero(), tr, seed=0)["return"]
@@ -104,3 +159,12 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     key = lambda r: (r["controller"], r["trial"], r["seed"])  # noqa: E731
     assert sorted(map(key, again)) == sorted(map(key, first))
     assert {key(r): r["return"] for r in again} == {key(r): r["return"] for r in first}
+    # TensorBoard and CSV logs beside each policy
+    assert list((out / "policies" / "ppo_s0").glob("events.out.tfevents.*"))
+    assert (out / "policies" / "ppo_s0" / "progress.csv").stat().st_size > 0
+    # training in one process gives the same policies as the parallel workers
+    out3 = tmp_path / "serial"
+    assert main(["--quick", "--seeds", "2", "--out", str(out3), "--controllers", "ppo", "--jobs", "1"]) == 0
+    with open(out3 / "results.csv", newline="") as fh:
+        serial = list(csv.DictReader(fh))
+    assert {key(r): r["return"] for r in serial} == {key(r): r["return"] for r in rows if r["controller"] == "ppo"}

@@ -1,10 +1,17 @@
 # RL-Zoo-style hyperparameters (rl_zoo3 format: one entry per env id).
-# Tuned for 2 CPU cores: 8 native envs, 250-step episodes, ~4,500 env steps/s with training.
+# Tuned for 2 CPU cores: 8 native envs, 250-step episodes, ~5,000 env steps/s with training
+# (300k steps ~ 1 min per seed). Two settings make the strike learnable (docs/policies.md):
+#   env_kwargs.max_excitation: the action range of (GG, HG) is [0, 0.4] and [0, 0.1] of
+#     excitation (the EMG-fitted strike uses GG ~0.3, HG ~0.03; HG is ~45x GG);
+#   action_init: the untrained policy sends [0, -1, -1] (no torque, muscles silent), not SB3's
+#     mean 0 (half of each range), from which PPO never finds the tongue flip.
 frogtongue/TongueTrack-v0:
   n_envs: 8
-  n_timesteps: 100000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: true
+  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
+  action_init: [0.0, -1.0, -1.0]
   n_steps: 500
   batch_size: 250
   n_epochs: 10
@@ -15,7 +22,7 @@ frogtongue/TongueTrack-v0:
   clip_range: 0.2
   max_grad_norm: 0.5
   device: cpu
-  policy_kwargs: "dict(log_std_init=-0.5, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 frogtongue/PreyStrike-v0:
   n_envs: 8
   n_timesteps: 200000

@@ -1,9 +1,12 @@
-# RL-Zoo-style hyperparameters (rl_zoo3 format). One gradient step per vector step of 8 envs.
+# RL-Zoo-style hyperparameters (rl_zoo3 format). Two gradient steps per vector step of 8 envs.
+# env_kwargs and action_init as in ppo.yml (the passive start: tanh(mean) = [0, -0.95, -0.95]).
 frogtongue/TongueTrack-v0:
   n_envs: 8
   n_timesteps: 40000
   policy: MlpPolicy
   normalize: true
+  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
+  action_init: [0.0, -1.0, -1.0]
   learning_rate: 0.001
   buffer_size: 100000
   batch_size: 256
@@ -11,7 +14,7 @@ frogtongue/TongueTrack-v0:
   gamma: 0.98
   tau: 0.02
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 2
   device: cpu
   policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"
 frogtongue/PreyStrike-v0:
