@@ -1,6 +1,7 @@
 """Learned controllers vs the paper's open-loop EMG control on held-out trials.
 
     python -m agents.compare [--quick] [--out DIR] [--seeds N] [--load DIR] [--jobs J]
+        [--ppo-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE] [--controllers a,b]
 
 Controllers: ``random`` (uniform actions), ``zero`` (torque 0, both muscles at the bottom of
 their excitation range: action ``[0, -1, -1]``, DESIGN §2.7), ``openloop`` (the paper's model:
@@ -279,7 +280,7 @@ def default_jobs() -> int:
 
 def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: Optional[str] = None,
         controllers=CONTROLLERS, eval_trials=EVAL_TRIALS, train_trials=TRAIN_TRIALS, budget: Optional[dict] = None,
-        verbose: bool = True, argv=None, jobs: Optional[int] = None) -> dict:
+        verbose: bool = True, argv=None, jobs: Optional[int] = None, configs: Optional[dict] = None) -> dict:
     import frogtongue
     from frogtongue.animate import animate
     from frogtongue.fit import fit_trial, plant_for_trial, simulate_fit
@@ -302,7 +303,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
             train_jobs.append(dict(algo=algo, env_id=TRACK, timesteps=b[f"{algo}_steps"], seed=s, out=str(folder),
                                    train_trials=list(train_trials), eval_trials=list(eval_trials),
                                    overrides=QUICK_OVERRIDES[algo] if quick else None, checkpoints=not quick,
-                                   progress_bar=False))
+                                   progress_bar=False, config=(configs or {}).get(algo)))
         train_all(train_jobs, default_jobs() if jobs is None else int(jobs), log)
     for key, folder in folder_of.items():
         policies[key] = LoadedPolicy(folder, key[0])
@@ -351,6 +352,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     cmd = "python -m agents.compare " + " ".join(argv if argv is not None else sys.argv[1:])
     settings = {"command": cmd.strip(), "quick": quick, "seeds": seeds, "load": load, "budget": b,
                 "training_jobs": (default_jobs() if jobs is None else int(jobs)) if train_jobs else 0,
+                "configs": {a: str((configs or {}).get(a) or f"agents/configs/{a}.yml") for a in learned},
                 "train_trials": list(train_trials), "eval_trials": list(eval_trials), "controllers": list(controllers),
                 "success": f"tongue-tip RMSE < {SUCCESS_TONGUE_RMSE_M * 1e3:.0f} mm",
                 "ci": "95 % Student t over seeds of the per-seed mean over held-out trials",
@@ -384,6 +386,8 @@ def main(argv=None) -> int:
     p.add_argument("--ppo-steps", type=int, default=None)
     p.add_argument("--sac-steps", type=int, default=None)
     p.add_argument("--controllers", default=",".join(CONTROLLERS))
+    p.add_argument("--ppo-config", default=None, help="RL-Zoo YAML for PPO (default agents/configs/ppo.yml)")
+    p.add_argument("--sac-config", default=None, help="RL-Zoo YAML for SAC (default agents/configs/sac.yml)")
     p.add_argument("--jobs", type=int, default=None,
                    help="training processes at once (default: the usable cores); results do not depend on it")
     a = p.parse_args(argv)
@@ -394,7 +398,9 @@ def main(argv=None) -> int:
         p.error(f"--controllers: unknown {sorted(bad)}; choose from {CONTROLLERS}")
     if a.jobs is not None and a.jobs < 1:
         p.error("--jobs: must be >= 1")
-    run(a.out, quick=a.quick, seeds=a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs)
+    configs = {k: v for k, v in (("ppo", a.ppo_config), ("sac", a.sac_config)) if v}
+    run(a.out, quick=a.quick, seeds=a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
+        configs=configs)
     return 0
 
 

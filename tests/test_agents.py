@@ -62,6 +62,16 @@ def test_configs_load():
         for env_id in ("frogtongue/TongueTrack-v0", "frogtongue/PreyStrike-v0"):
             cfg = load_config(algo, env_id)
             assert cfg["device"] == "cpu" and cfg["normalize"] is True
+    # each ablation (docs/policies.md) is ppo.yml minus exactly the keys it names
+    base = load_config("ppo", "frogtongue/TongueTrack-v0")
+    dropped = {"ppo_no_action_init": {"action_init"}, "ppo_no_max_excitation": {"env_kwargs"},
+               "ppo_neither": {"action_init", "env_kwargs"}}
+    for name, keys in dropped.items():
+        cfg = load_config("ppo", "frogtongue/TongueTrack-v0", str(ROOT / "agents" / "configs" / "ablations" / f"{name}.yml"))
+        assert set(base) - set(cfg) == keys and all(cfg[k] == base[k] for k in cfg), name
+    prey = load_config("ppo", "frogtongue/PreyStrike-v0")
+    cfg = load_config("ppo", "frogtongue/PreyStrike-v0", str(ROOT / "agents" / "configs" / "ablations" / "ppo_neither.yml"))
+    assert set(prey) - set(cfg) == {"action_init", "env_kwargs"} and all(cfg[k] == prey[k] for k in cfg)
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
@@ -168,3 +178,24 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     with open(out3 / "results.csv", newline="") as fh:
         serial = list(csv.DictReader(fh))
     assert {key(r): r["return"] for r in serial} == {key(r): r["return"] for r in rows if r["controller"] == "ppo"}
+
+
+@pytest.mark.parametrize("env_id", ["frogtongue/PreyStrike-v0", "frogtongue/TongueTrack-v0"])
+def test_evaluate_scores_a_saved_policy_on_fresh_episodes(tmp_path, env_id, capsys):
+    from agents.evaluate import evaluate, main
+
+    train("ppo", env_id, timesteps=256, seed=0, out=str(tmp_path), train_trials=["L-1_t1"], eval_trials=["L-1_t1"],
+          checkpoints=False, progress_bar=False, eval_freq=0, overrides=dict(n_steps=32, batch_size=64, n_epochs=1))
+    res = evaluate(tmp_path, episodes=4, seed=7, trials=["L-1_t3", "L-2_t3"])
+    assert res["env"] == env_id and len(res["rows"]) == 4
+    assert all(r["success"] in (0.0, 1.0) and r["length"] >= 1 for r in res["rows"])
+    if env_id.endswith("TongueTrack-v0"):
+        assert [r["trial"] for r in res["rows"]] == ["L-1_t3", "L-2_t3", "L-1_t3", "L-2_t3"]
+    else:  # a fresh prey per episode
+        assert len({(r["prey_x_m"], r["prey_y_m"]) for r in res["rows"]}) == 4
+    m = np.mean([r["return"] for r in res["rows"]])
+    assert res["summary"]["return"]["mean"] == pytest.approx(m)
+    assert evaluate(tmp_path, episodes=4, seed=7, trials=["L-1_t3", "L-2_t3"])["rows"] == res["rows"]  # deterministic
+    assert main([str(tmp_path), "--episodes", "2", "--json", str(tmp_path / "e.json")]) == 0
+    assert "| return | success | length |" in capsys.readouterr().out
+    assert json.loads((tmp_path / "e.json").read_text())["episodes"] == 2

@@ -23,11 +23,14 @@ frogtongue/TongueTrack-v0:
   max_grad_norm: 0.5
   device: cpu
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+# PreyStrike, same two settings (their effect here: docs/policies.md, "PreyStrike").
 frogtongue/PreyStrike-v0:
   n_envs: 8
   n_timesteps: 200000
   policy: MlpPolicy
   normalize: true
+  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
+  action_init: [0.0, -1.0, -1.0]
   n_steps: 300
   batch_size: 300
   n_epochs: 10

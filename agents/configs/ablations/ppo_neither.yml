@@ -1,0 +1,31 @@
+# Ablation of agents/configs/ppo.yml (docs/policies.md): neither: SB3's initial mean 0 and the full excitation range.
+frogtongue/TongueTrack-v0:
+  n_envs: 8
+  n_timesteps: 300000
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 500
+  batch_size: 250
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.001
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  device: cpu
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+frogtongue/PreyStrike-v0:
+  n_envs: 8
+  n_timesteps: 200000
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 300
+  batch_size: 300
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.0005
+  ent_coef: 0.0
+  device: cpu
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

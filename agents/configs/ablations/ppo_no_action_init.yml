@@ -1,0 +1,18 @@
+# Ablation of agents/configs/ppo.yml (docs/policies.md): SB3's default initial mean action 0 (half of each excitation range).
+frogtongue/TongueTrack-v0:
+  n_envs: 8
+  n_timesteps: 300000
+  policy: MlpPolicy
+  normalize: true
+  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
+  n_steps: 500
+  batch_size: 250
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.001
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  device: cpu
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
