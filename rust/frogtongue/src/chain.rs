@@ -18,6 +18,7 @@
 
 use nalgebra::Vector2;
 
+use crate::linalg::F2;
 use crate::params::PlantParams;
 
 /// Run `$body` with `$c` bound to the chain size as a compile-time constant for the common small
@@ -148,11 +149,14 @@ impl Chain {
 
     /// Positions, orientations and velocities for the configuration `q` and speeds `u`.
     pub fn kinematics(&self, q: &[f64], u: &[f64], k: &mut Kinematics) {
-        with_const_n!(self.n(), |n| self.kinematics_n(n, q, u, k))
+        with_const_n!(self.n(), |n| self.kinematics_n::<true>(n, q, u, k))
     }
 
+    /// [`Chain::kinematics`] for `n` segments. With `ALL = false` it skips what the equations of
+    /// motion do not use (absolute angles `theta_rad` and centre-of-mass velocities
+    /// `com_vel_m_s`, left as they were); the state derivative takes that form.
     #[inline(always)]
-    pub(crate) fn kinematics_n(&self, n: usize, q: &[f64], u: &[f64], k: &mut Kinematics) {
+    pub(crate) fn kinematics_n<const ALL: bool>(&self, n: usize, q: &[f64], u: &[f64], k: &mut Kinematics) {
         let (q, u, segs) = (&q[..n], &u[..n], &self.segments[..n]);
         let theta_out = &mut k.theta_rad[..n];
         let omega_out = &mut k.omega_rad_s[..n];
@@ -164,17 +168,29 @@ impl Chain {
         let mut theta = 0.0;
         let mut omega = 0.0;
         joint[0] = Vector2::zeros();
-        // Orientation by composing the relative rotations: the sin_cos calls of the relative
-        // angles are independent of each other (no serial chain through the running sum).
+        // Orientation by composing the relative rotations: the sin_cos of the relative angles
+        // are independent of each other (no serial chain through the running sum), so they go
+        // two per SIMD pair (bit-identical to one at a time, see `trig::sin_cos2`). The relative
+        // (sin, cos) wait in `sin_out`/`cos_out` until the composition below overwrites them.
+        for i in (0..n - n % 2).step_by(2) {
+            let (sq, cq) = crate::trig::sin_cos2(F2::new(q[i], q[i + 1]));
+            [sin_out[i], sin_out[i + 1]] = sq.to_array();
+            [cos_out[i], cos_out[i + 1]] = cq.to_array();
+        }
+        if n % 2 == 1 {
+            (sin_out[n - 1], cos_out[n - 1]) = crate::trig::sin_cos(q[n - 1]);
+        }
         let (mut c, mut s) = (1.0, 0.0);
         // v_k = Σ_{r≤k} u_r perp(c_k − p_r) = perp(ω_k c_k − Σ_{r≤k} u_r p_r): O(n).
         let mut moment = Vector2::zeros();
         for i in 0..n {
-            theta += q[i];
+            if ALL {
+                theta += q[i];
+                theta_out[i] = theta;
+            }
             omega += u[i];
-            theta_out[i] = theta;
             omega_out[i] = omega;
-            let (sq, cq) = crate::trig::sin_cos(q[i]);
+            let (sq, cq) = (sin_out[i], cos_out[i]);
             (c, s) = (c * cq - s * sq, s * cq + c * sq);
             cos_out[i] = c;
             sin_out[i] = s;
@@ -183,8 +199,10 @@ impl Chain {
             let p = joint[i];
             com[i] = p + Vector2::new(c * lc.x - s * lc.y, s * lc.x + c * lc.y);
             joint[i + 1] = p + Vector2::new(c, s) * seg.length_m;
-            moment += p * u[i];
-            com_vel[i] = perp(com[i] * omega - moment);
+            if ALL {
+                moment += p * u[i];
+                com_vel[i] = perp(com[i] * omega - moment);
+            }
         }
     }
 
@@ -363,5 +381,27 @@ mod tests {
         c.kinematics(&[0.0, std::f64::consts::PI, 0.0, 0.0], &[0.0; 4], &mut k);
         assert!((k.joint_m[1] - Vector2::new(0.021, 0.0)).norm() < 1e-15);
         assert!((k.joint_m[4] - Vector2::new(0.007, 0.0)).norm() < 1e-12);
+    }
+    #[test]
+    fn orientations_match_scalar_composition_for_every_size() {
+        // The paired sin_cos (even and odd chain sizes, incl. the runtime-size path for n > 6)
+        // must give exactly the one-angle-at-a-time composition.
+        for n in 1..=8 {
+            let c = Chain {
+                segments: (0..n)
+                    .map(|i| Segment { length_m: 0.01, mass_kg: 1e-4, com_local_m: Vector2::new(0.005, 0.0), inertia_kg_m2: 1e-9 * i as f64 })
+                    .collect(),
+                gravity_m_s2: Vector2::zeros(),
+            };
+            let q: Vec<f64> = (0..n).map(|i| 0.7 * i as f64 - 1.9).collect();
+            let mut k = Kinematics::new(n);
+            c.kinematics(&q, &vec![0.0; n], &mut k);
+            let (mut cc, mut ss) = (1.0f64, 0.0f64);
+            for i in 0..n {
+                let (sq, cq) = crate::trig::sin_cos(q[i]);
+                (cc, ss) = (cc * cq - ss * sq, ss * cq + cc * sq);
+                assert_eq!((k.cos[i].to_bits(), k.sin[i].to_bits()), (cc.to_bits(), ss.to_bits()), "n={n} i={i}");
+            }
+        }
     }
 }

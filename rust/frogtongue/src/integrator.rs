@@ -37,20 +37,24 @@ impl Rk4 {
         for i in 0..y.len() {
             self.tmp[i] = y[i] + half * f0[i];
         }
-        model.derivative(t + half, &self.tmp, inputs, s, &mut self.k2);
+        // Stages 2 and 3 share the time t + h/2, stage 4 and f_end the time t + h: the inputs
+        // are looked up once per time (identical values, half the lookups).
+        model.load_inputs(t + half, inputs, s);
+        model.derivative_loaded(&self.tmp, s, &mut self.k2);
         for i in 0..y.len() {
             self.tmp[i] = y[i] + half * self.k2[i];
         }
-        model.derivative(t + half, &self.tmp, inputs, s, &mut self.k3);
+        model.derivative_loaded(&self.tmp, s, &mut self.k3);
         for i in 0..y.len() {
             self.tmp[i] = y[i] + h * self.k3[i];
         }
-        model.derivative(t + h, &self.tmp, inputs, s, &mut self.k4);
+        model.load_inputs(t + h, inputs, s);
+        model.derivative_loaded(&self.tmp, s, &mut self.k4);
         let sixth = h / 6.0;
         for i in 0..y.len() {
             y[i] += sixth * (f0[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
         }
-        model.derivative(t + h, y, inputs, s, f_end);
+        model.derivative_loaded(y, s, f_end);
     }
 }
 
@@ -151,11 +155,13 @@ impl Dopri5 {
             self.tmp[i] =
                 y[i] + h * (A61 * f0[i] + A62 * self.k2[i] + A63 * self.k3[i] + A64 * self.k4[i] + A65 * self.k5[i]);
         }
-        model.derivative(t_last, &self.tmp, inputs, s, &mut self.k6);
+        // Stage 6 and f_new share the time t_last: one input lookup for both.
+        model.load_inputs(t_last, inputs, s);
+        model.derivative_loaded(&self.tmp, s, &mut self.k6);
         for i in 0..len {
             y_new[i] = y[i] + h * (A71 * f0[i] + A73 * self.k3[i] + A74 * self.k4[i] + A75 * self.k5[i] + A76 * self.k6[i]);
         }
-        model.derivative(t_last, y_new, inputs, s, f_new);
+        model.derivative_loaded(y_new, s, f_new);
         let mut err2 = 0.0;
         for i in 0..len {
             let e = h

@@ -1,6 +1,167 @@
 //! Small dense linear algebra for the hot loop: an in-place Cholesky (LDLᵀ) solve on a
-//! row-major buffer, so a derivative evaluation allocates nothing. Checked against nalgebra's
-//! Cholesky.
+//! row-major buffer, so a derivative evaluation allocates nothing (checked against nalgebra's
+//! Cholesky), and [`F2`], a pair of f64 lanes for packing independent operations.
+
+/// Two f64 lanes evaluated by one SSE2 instruction per operation (plain scalar code off x86-64).
+///
+/// Why packed results are bit-identical to scalar ones: IEEE 754 defines +, −, ×, ÷ and √ as
+/// correctly rounded, so each lane of `addpd`/`subpd`/`mulpd`/`divpd`/`sqrtpd` is exactly the
+/// `addsd`/.../`sqrtsd` of that lane's operands (same rounding mode, no flush-to-zero: Rust never
+/// changes MXCSR), and negation is a sign-bit flip either way. Nothing here fuses a multiply and
+/// an add (the build has no FMA), so a formula evaluated lane-wise in the same operation order as
+/// its scalar form gives the same bits. What packing buys is latency and throughput: the divider
+/// and square-root unit take two operands for the price of one.
+#[derive(Clone, Copy, Debug)]
+pub struct F2(
+    #[cfg(target_arch = "x86_64")] core::arch::x86_64::__m128d,
+    #[cfg(not(target_arch = "x86_64"))] [f64; 2],
+);
+
+#[cfg(target_arch = "x86_64")]
+mod f2_impl {
+    use super::F2;
+    // SSE2 is part of the x86-64 baseline, so these intrinsics are always available there.
+    use core::arch::x86_64::*;
+
+    impl F2 {
+        /// `[lo, hi]`.
+        #[inline(always)]
+        pub fn new(lo: f64, hi: f64) -> Self {
+            // SAFETY: SSE2 is always enabled on x86-64 (this module's cfg).
+            F2(unsafe { _mm_set_pd(hi, lo) })
+        }
+        #[inline(always)]
+        pub fn splat(v: f64) -> Self {
+            F2(unsafe { _mm_set1_pd(v) })
+        }
+        #[inline(always)]
+        pub fn lo(self) -> f64 {
+            unsafe { _mm_cvtsd_f64(self.0) }
+        }
+        #[inline(always)]
+        pub fn hi(self) -> f64 {
+            unsafe { _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0)) }
+        }
+        #[inline(always)]
+        pub fn to_array(self) -> [f64; 2] {
+            [self.lo(), self.hi()]
+        }
+        #[inline(always)]
+        pub fn sqrt(self) -> Self {
+            F2(unsafe { _mm_sqrt_pd(self.0) })
+        }
+        /// `[hi, lo]`.
+        #[inline(always)]
+        pub fn swap(self) -> Self {
+            F2(unsafe { _mm_shuffle_pd::<0b01>(self.0, self.0) })
+        }
+        /// Flip the sign of each lane whose bit 63 is set in `sign` (exactly `-x` there).
+        #[inline(always)]
+        pub fn flip_sign(self, sign: F2) -> Self {
+            F2(unsafe { _mm_xor_pd(self.0, sign.0) })
+        }
+        /// Per lane: `if mask { a } else { b }`, for a mask of all-ones or all-zeros lanes.
+        #[inline(always)]
+        pub fn select(mask: F2, a: F2, b: F2) -> Self {
+            F2(unsafe { _mm_or_pd(_mm_and_pd(mask.0, a.0), _mm_andnot_pd(mask.0, b.0)) })
+        }
+        #[inline(always)]
+        pub(crate) fn raw(self) -> __m128d {
+            self.0
+        }
+        #[inline(always)]
+        pub(crate) fn from_raw(v: __m128d) -> Self {
+            F2(v)
+        }
+    }
+
+    macro_rules! binop {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl core::ops::$tr for F2 {
+                type Output = F2;
+                #[inline(always)]
+                fn $f(self, rhs: F2) -> F2 {
+                    F2(unsafe { $intr(self.0, rhs.0) })
+                }
+            }
+        };
+    }
+    binop!(Add, add, _mm_add_pd);
+    binop!(Sub, sub, _mm_sub_pd);
+    binop!(Mul, mul, _mm_mul_pd);
+    binop!(Div, div, _mm_div_pd);
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+mod f2_impl {
+    use super::F2;
+
+    impl F2 {
+        #[inline(always)]
+        pub fn new(lo: f64, hi: f64) -> Self {
+            F2([lo, hi])
+        }
+        #[inline(always)]
+        pub fn splat(v: f64) -> Self {
+            F2([v, v])
+        }
+        #[inline(always)]
+        pub fn lo(self) -> f64 {
+            self.0[0]
+        }
+        #[inline(always)]
+        pub fn hi(self) -> f64 {
+            self.0[1]
+        }
+        #[inline(always)]
+        pub fn to_array(self) -> [f64; 2] {
+            self.0
+        }
+        #[inline(always)]
+        pub fn sqrt(self) -> Self {
+            F2(self.0.map(f64::sqrt))
+        }
+        #[inline(always)]
+        pub fn swap(self) -> Self {
+            F2([self.0[1], self.0[0]])
+        }
+        #[inline(always)]
+        pub fn flip_sign(self, sign: F2) -> Self {
+            Self::from_bits([0, 1].map(|i| self.0[i].to_bits() ^ sign.0[i].to_bits()))
+        }
+        #[inline(always)]
+        pub fn select(mask: F2, a: F2, b: F2) -> Self {
+            Self::from_bits([0, 1].map(|i| {
+                let m = mask.0[i].to_bits();
+                (a.0[i].to_bits() & m) | (b.0[i].to_bits() & !m)
+            }))
+        }
+        #[inline(always)]
+        pub(crate) fn to_bits(self) -> [u64; 2] {
+            self.0.map(f64::to_bits)
+        }
+        #[inline(always)]
+        pub(crate) fn from_bits(bits: [u64; 2]) -> Self {
+            F2(bits.map(f64::from_bits))
+        }
+    }
+
+    macro_rules! binop {
+        ($tr:ident, $f:ident, $op:tt) => {
+            impl core::ops::$tr for F2 {
+                type Output = F2;
+                #[inline(always)]
+                fn $f(self, rhs: F2) -> F2 {
+                    F2([self.0[0] $op rhs.0[0], self.0[1] $op rhs.0[1]])
+                }
+            }
+        };
+    }
+    binop!(Add, add, +);
+    binop!(Sub, sub, -);
+    binop!(Mul, mul, *);
+    binop!(Div, div, /);
+}
 
 /// Solve `A x = b` for symmetric positive-definite `A` (row-major n×n, overwritten by its
 /// LDLᵀ factors in the lower triangle); `b` is overwritten by `x`.
@@ -12,16 +173,30 @@ pub fn cholesky_solve_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
 
 #[inline(always)]
 pub(crate) fn cholesky_solve_n(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
-    // Square-root-free form A = L·D·Lᵀ (unit lower L in the strict lower triangle, D on the
-    // diagonal): the same factorization as Cholesky (L_chol = L·√D) without the serial square
-    // roots; positive definiteness is the positivity of every pivot D_j.
-    let (a, b) = (&mut a[..n * n], &mut b[..n]);
+    if !ldlt_factor_n(a, n) {
+        return false;
+    }
+    ldlt_solve_n(a, b, n);
+    true
+}
+
+/// Factor symmetric `A` (row-major n×n) in place as `A = L·D·Lᵀ`; false if it is not positive
+/// definite (the factorization stops there, leaving garbage).
+///
+/// Square-root-free form (unit lower L in the strict lower triangle, D on the diagonal): the same
+/// factorization as Cholesky (L_chol = L·√D) without the serial square roots; positive
+/// definiteness is the positivity of every pivot D_j. Split from [`ldlt_solve_n`] so the
+/// derivative can factor the mass matrix while the forces are still being computed.
+#[inline(always)]
+pub(crate) fn ldlt_factor_n(a: &mut [f64], n: usize) -> bool {
+    let a = &mut a[..n * n];
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
             d -= a[j * n + k] * a[j * n + k] * a[k * n + k];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        // d > 0 and finite (false for NaN), as two plain comparisons.
+        if !(d > 0.0 && d < f64::INFINITY) {
             return false;
         }
         a[j * n + j] = d;
@@ -34,6 +209,13 @@ pub(crate) fn cholesky_solve_n(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
             a[i * n + j] = s * inv_d;
         }
     }
+    true
+}
+
+/// Solve `L·D·Lᵀ x = b` for factors from [`ldlt_factor_n`]; `b` is overwritten by `x`.
+#[inline(always)]
+pub(crate) fn ldlt_solve_n(a: &[f64], b: &mut [f64], n: usize) {
+    let (a, b) = (&a[..n * n], &mut b[..n]);
     // Forward: L z = b.
     for i in 0..n {
         let mut s = b[i];
@@ -53,7 +235,6 @@ pub(crate) fn cholesky_solve_n(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
         }
         b[i] = s;
     }
-    true
 }
 
 #[cfg(test)]

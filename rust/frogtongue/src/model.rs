@@ -8,7 +8,7 @@ use crate::actuation::Inputs;
 use crate::chain::{with_const_n, Chain, Kinematics};
 use crate::contact::Limit;
 use crate::error::{InputError, ParameterError};
-use crate::linalg::{cholesky_solve_in_place, cholesky_solve_n};
+use crate::linalg::{cholesky_solve_in_place, ldlt_factor_n, ldlt_solve_n};
 use crate::muscle::{activation_rate, Muscle, MuscleOutput};
 use crate::params::PlantParams;
 
@@ -20,7 +20,9 @@ pub struct Model {
     pub limits: Vec<Limit>,
 }
 
-/// Work buffers for one derivative evaluation (allocated once per model size).
+/// Work buffers for one derivative evaluation (allocated once per model size). After
+/// [`Model::forces`] they describe the evaluated state completely; [`Model::derivative`] leaves
+/// `kin.theta_rad` and `kin.com_vel_m_s` as they were (the equations of motion do not use them).
 #[derive(Debug, Clone)]
 pub struct Scratch {
     pub kin: Kinematics,
@@ -123,17 +125,18 @@ impl Model {
         Ok(())
     }
 
-    /// Evaluate muscles (lengths, velocities, forces) for the kinematics already in `s.kin`,
-    /// adding their generalized forces to `s.gen_force`.
+    /// Evaluate muscles (lengths, velocities, forces) for the kinematics already in `s.kin` and
+    /// the excitations loaded into `s.muscle[j].excitation`, adding their generalized forces to
+    /// `s.gen_force`.
     #[inline(always)]
-    fn apply_muscles_n<I: Inputs + ?Sized>(&self, n: usize, t: f64, u: &[f64], act: &[f64], inputs: &I, s: &mut Scratch) {
+    fn apply_muscles_n(&self, n: usize, u: &[f64], act: &[f64], s: &mut Scratch) {
         let u = &u[..n];
         for (j, m) in self.muscles.iter().enumerate() {
             let g = &mut s.dl_dq[j * n..(j + 1) * n];
             let length = m.path_n(n, &s.kin, g);
             let velocity: f64 = g.iter().zip(u).map(|(a, b)| a * b).sum();
             let mut out = m.force(act[j], length, velocity);
-            out.excitation = inputs.excitation(t, j);
+            out.excitation = s.muscle[j].excitation;
             for (qr, gr) in s.gen_force[..n].iter_mut().zip(g.iter()) {
                 *qr -= out.force_n * gr;
             }
@@ -141,20 +144,35 @@ impl Model {
         }
     }
 
-    /// Everything but the mass-matrix solve: kinematics, forces, and `s.gen_force = Q − h`.
-    pub fn forces<I: Inputs + ?Sized>(&self, t: f64, y: &[f64], inputs: &I, s: &mut Scratch, which: Forces) {
-        with_const_n!(self.n_segments(), |n| self.forces_n(n, t, y, inputs, s, which))
+    /// Load the inputs at time `t` (jaw torque, excitations) into `s`, where the `*_loaded`
+    /// evaluations read them. RK4 evaluates two stages at each of two times, so it loads each
+    /// time once (the inputs are pure functions of time, so the values are the same).
+    #[inline]
+    pub fn load_inputs<I: Inputs + ?Sized>(&self, t: f64, inputs: &I, s: &mut Scratch) {
+        s.jaw_torque_n_m = inputs.jaw_torque_n_m(t);
+        for (j, out) in s.muscle.iter_mut().enumerate() {
+            out.excitation = inputs.excitation(t, j);
+        }
     }
 
+    /// Everything but the mass-matrix solve: kinematics, forces, and `s.gen_force = Q − h`.
+    pub fn forces<I: Inputs + ?Sized>(&self, t: f64, y: &[f64], inputs: &I, s: &mut Scratch, which: Forces) {
+        self.load_inputs(t, inputs, s);
+        with_const_n!(self.n_segments(), |n| {
+            self.chain.kinematics_n::<true>(n, &y[..n], &y[n..2 * n], &mut s.kin);
+            self.forces_after_kinematics_n(n, y, s, which)
+        })
+    }
+
+    /// [`Model::forces`] for loaded inputs and the kinematics of `y` already in `s.kin`.
     #[inline(always)]
-    fn forces_n<I: Inputs + ?Sized>(&self, n: usize, t: f64, y: &[f64], inputs: &I, s: &mut Scratch, which: Forces) {
+    fn forces_after_kinematics_n(&self, n: usize, y: &[f64], s: &mut Scratch, which: Forces) {
         let (q, rest) = y.split_at(n);
         let (u, act) = rest.split_at(n);
-        self.chain.kinematics_n(n, q, u, &mut s.kin);
-        s.gen_force.fill(0.0);
-        s.jaw_torque_n_m = inputs.jaw_torque_n_m(t);
+        // Fill exactly n entries (a constant here: stores, not a memset call).
+        s.gen_force[..n].fill(0.0);
         s.gen_force[0] += s.jaw_torque_n_m;
-        s.limit_torque.fill(0.0);
+        s.limit_torque[..n].fill(0.0);
         if which.limits {
             for l in &self.limits {
                 let tau = l.torque_n_m(q[l.joint], u[l.joint]);
@@ -163,7 +181,7 @@ impl Model {
             }
         }
         if which.muscles {
-            self.apply_muscles_n(n, t, u, act, inputs, s);
+            self.apply_muscles_n(n, u, act, s);
         }
         self.chain.add_bias_and_gravity_n(n, &mut s.kin, &mut s.gen_force);
     }
@@ -171,22 +189,34 @@ impl Model {
     /// dy/dt. A mass matrix that is not positive definite (only possible for a broken state)
     /// yields NaN accelerations, which the integrator reports as divergence.
     pub fn derivative<I: Inputs + ?Sized>(&self, t: f64, y: &[f64], inputs: &I, s: &mut Scratch, dy: &mut [f64]) {
-        with_const_n!(self.n_segments(), |n| self.derivative_n(n, t, y, inputs, s, dy))
+        self.load_inputs(t, inputs, s);
+        self.derivative_loaded(y, s, dy);
+    }
+
+    /// [`Model::derivative`] for the inputs loaded into `s` by [`Model::load_inputs`] (or left
+    /// there by the last evaluation).
+    pub fn derivative_loaded(&self, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
+        with_const_n!(self.n_segments(), |n| self.derivative_n(n, y, s, dy))
     }
 
     #[inline(always)]
-    fn derivative_n<I: Inputs + ?Sized>(&self, n: usize, t: f64, y: &[f64], inputs: &I, s: &mut Scratch, dy: &mut [f64]) {
-        self.forces_n(n, t, y, inputs, s, Forces::ALL);
+    fn derivative_n(&self, n: usize, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
+        // Only what the equations of motion use (no absolute angles or COM velocities).
+        self.chain.kinematics_n::<false>(n, &y[..n], &y[n..2 * n], &mut s.kin);
+        // The mass matrix and its factorization (a serial chain of divisions) depend on the
+        // kinematics only: computed first, they overlap with the force evaluation below in the
+        // out-of-order core instead of waiting for it.
         self.chain.mass_matrix_n(n, &s.kin, &mut s.mass);
-        let ok = cholesky_solve_n(&mut s.mass, &mut s.gen_force, n);
+        let ok = ldlt_factor_n(&mut s.mass, n);
+        self.forces_after_kinematics_n(n, y, s, Forces::ALL);
         dy[..n].copy_from_slice(&y[n..2 * n]);
         if ok {
+            ldlt_solve_n(&s.mass, &mut s.gen_force, n);
             dy[n..2 * n].copy_from_slice(&s.gen_force[..n]);
         } else {
             dy[n..2 * n].iter_mut().for_each(|v| *v = f64::NAN);
         }
         for (j, m) in self.muscles.iter().enumerate() {
-            // The excitation was evaluated once, in `forces`.
             dy[2 * n + j] = activation_rate(&m.activation, s.muscle[j].excitation, y[2 * n + j]);
         }
     }

@@ -8,7 +8,33 @@
 use nalgebra::Vector2;
 
 use crate::chain::{cross, Kinematics};
+use crate::linalg::F2;
 use crate::params::{Activation, ForceLength, ForceVelocity, MuscleParams, Passive, PlantParams, Side};
+
+/// Adds `share · ∂|b − a|/∂q` to `dl_dq` for the span a→b (bodies and places) of length `len`
+/// and unit vector `e` (nothing for a degenerate span). `∂|b − a|/∂q_r = e·(perp(b − p_r)[r <
+/// body_b] − perp(a − p_r)[r < body_a])`; joints that carry both ends move the span rigidly (the
+/// terms cancel), so only joints between the two bodies contribute.
+#[inline(always)]
+fn add_span_gradient(
+    joint: &[Vector2<f64>],
+    a: (usize, Vector2<f64>),
+    b: (usize, Vector2<f64>),
+    len: f64,
+    e: Vector2<f64>,
+    share: f64,
+    dl_dq: &mut [f64],
+) {
+    if len > 1e-12 {
+        let n = dl_dq.len();
+        let (lo, hi) = (a.0.min(b.0), a.0.max(b.0).min(n));
+        let moving = if b.0 > a.0 { b.1 } else { a.1 };
+        let sign = if b.0 > a.0 { share } else { -share };
+        for (g, p) in dl_dq[lo..hi].iter_mut().zip(&joint[lo..hi]) {
+            *g += sign * cross(moving - p, e);
+        }
+    }
+}
 
 /// A point fixed in a body (0 = ground, i + 1 = segment i).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -172,8 +198,108 @@ impl Muscle {
     }
 
     /// [`Muscle::path`] for a chain of `n` joints (a constant in the specialized hot loop).
+    ///
+    /// Muscles with at most one via point and one to four heads (every preset) take
+    /// [`Muscle::path_fixed`], the others [`Muscle::path_reference`]; both give the same bits.
     #[inline(always)]
     pub(crate) fn path_n(&self, n: usize, k: &Kinematics, dl_dq: &mut [f64]) -> f64 {
+        if self.via.len() > 1 {
+            return self.path_reference(n, k, dl_dq);
+        }
+        match self.heads.len() {
+            1 => self.path_fixed::<1>(n, k, dl_dq),
+            2 => self.path_fixed::<2>(n, k, dl_dq),
+            3 => self.path_fixed::<3>(n, k, dl_dq),
+            4 => self.path_fixed::<4>(n, k, dl_dq),
+            _ => self.path_reference(n, k, dl_dq),
+        }
+    }
+
+    /// The path of a muscle with `NH` heads and at most one via point, straight-line code.
+    ///
+    /// Each point is placed once; head h's route is origin → ins_h, or origin → via → ins_h when
+    /// the via is active for it (the reference's side test, on the same values). The shared span
+    /// origin → via is computed once, and the heads' last spans start_h → ins_h two per SIMD pair
+    /// (square root and division packed). Lengths and gradients are then summed in the
+    /// reference's order, head by head and span by span, so every result is bit-identical to
+    /// [`Muscle::path_reference`].
+    #[inline(always)]
+    fn path_fixed<const NH: usize>(&self, n: usize, k: &Kinematics, dl_dq: &mut [f64]) -> f64 {
+        let dl_dq = &mut dl_dq[..n];
+        let joint = &k.joint_m[..n];
+        dl_dq.fill(0.0);
+        let heads: &[Head; NH] = self.heads[..NH].try_into().expect("NH heads");
+        let (ob, op) = (self.origin.body, k.point(self.origin.body, self.origin.local_m));
+        let via = self.via.first();
+        let (vb, vp) = via.map_or((ob, op), |v| (v.body, k.point(v.body, v.local_m)));
+        // Each head's insertion, and whether the via (if any) is in its path; heads that skip the
+        // via start their last span at the origin.
+        let mut ins_body = [0usize; NH];
+        let mut ins = [Vector2::zeros(); NH];
+        let mut active = [false; NH];
+        let mut start_body = [ob; NH];
+        let mut start = [op; NH];
+        for h in 0..NH {
+            ins_body[h] = heads[h].insertion.body;
+            ins[h] = k.point(ins_body[h], heads[h].insertion.local_m);
+            active[h] = match via {
+                None => false,
+                Some(PathPoint { wrap: None, .. }) => true,
+                Some(PathPoint { wrap: Some(side), .. }) => {
+                    let c = cross(ins[h] - op, vp - op);
+                    match side {
+                        Side::Left => c > 0.0,
+                        Side::Right => c < 0.0,
+                    }
+                }
+            };
+            if active[h] {
+                (start_body[h], start[h]) = (vb, vp);
+            }
+        }
+        // Shared span origin → via.
+        let (len_a, e_a) = if active.iter().any(|&a| a) {
+            let d = vp - op;
+            let len = d.norm();
+            (len, d * (1.0 / len))
+        } else {
+            (0.0, Vector2::zeros())
+        };
+        // Last spans start_h → ins_h, two heads per SIMD pair.
+        let (mut len, mut e) = ([0.0; NH], [Vector2::zeros(); NH]);
+        for h in (0..NH).step_by(2) {
+            let h1 = (h + 1).min(NH - 1);
+            let (d0, d1) = (ins[h] - start[h], ins[h1] - start[h1]);
+            let (x, y) = (F2::new(d0.x, d1.x), F2::new(d0.y, d1.y));
+            // |d| as nalgebra's `norm` forms it: √(x·x + y·y); then e = d·(1/|d|).
+            let l = (x * x + y * y).sqrt();
+            let inv = F2::splat(1.0) / l;
+            let (ex, ey) = ((x * inv).to_array(), (y * inv).to_array());
+            len[h] = l.lo();
+            e[h] = Vector2::new(ex[0], ey[0]);
+            if h + 1 < NH {
+                len[h + 1] = l.hi();
+                e[h + 1] = Vector2::new(ex[1], ey[1]);
+            }
+        }
+        let mut length = 0.0;
+        for h in 0..NH {
+            let share = heads[h].share;
+            let mut head_len = 0.0;
+            if active[h] {
+                head_len += len_a;
+                add_span_gradient(joint, (ob, op), (vb, vp), len_a, e_a, share, dl_dq);
+            }
+            head_len += len[h];
+            add_span_gradient(joint, (start_body[h], start[h]), (ins_body[h], ins[h]), len[h], e[h], share, dl_dq);
+            length += share * head_len;
+        }
+        length
+    }
+
+    /// The path as defined: head by head, each span computed where it is met. The reference
+    /// for [`Muscle::path_n`] (and its fallback for very large muscles).
+    pub(crate) fn path_reference(&self, n: usize, k: &Kinematics, dl_dq: &mut [f64]) -> f64 {
         let dl_dq = &mut dl_dq[..n];
         dl_dq.fill(0.0);
         let mut length = 0.0;
@@ -204,28 +330,27 @@ impl Muscle {
         length
     }
 
+    /// Share-weighted length with every via point ignored (tests: tells whether a path wraps).
+    #[cfg(test)]
+    fn path_reference_straight(&self, k: &Kinematics) -> f64 {
+        let origin = k.point(self.origin.body, self.origin.local_m);
+        self.heads.iter().map(|h| h.share * (k.point(h.insertion.body, h.insertion.local_m) - origin).norm()).sum()
+    }
+
     /// Length of the straight span a→b; adds `share · ∂|b − a|/∂q` to `dl_dq`.
     #[inline(always)]
     fn add_span(k: &Kinematics, a: (usize, Vector2<f64>), b: (usize, Vector2<f64>), share: f64, dl_dq: &mut [f64]) -> f64 {
         let d = b.1 - a.1;
         let len = d.norm();
         if len > 1e-12 {
-            // ∂|b − a|/∂q_r = e·(perp(b − p_r)[r < body_b] − perp(a − p_r)[r < body_a]); joints that
-            // carry both ends move the span rigidly (the terms cancel), so only joints between the
-            // two bodies contribute.
-            let e = d * (1.0 / len);
-            let (lo, hi) = (a.0.min(b.0), a.0.max(b.0).min(dl_dq.len()));
-            let moving = if b.0 > a.0 { b.1 } else { a.1 };
-            let sign = if b.0 > a.0 { share } else { -share };
-            for (g, p) in dl_dq[lo..hi].iter_mut().zip(&k.joint_m[lo..hi]) {
-                *g += sign * cross(moving - p, e);
-            }
+            add_span_gradient(&k.joint_m[..dl_dq.len()], a, b, len, d * (1.0 / len), share, dl_dq);
         }
         len
     }
 
     /// Force along the path for activation `a`, length `length_m` and lengthening rate
     /// `velocity_m_s`: `F_M = max(0, F_CE + F_PE + F_D)·cos α`.
+    #[inline(always)]
     pub fn force(&self, activation: f64, length_m: f64, velocity_m_s: f64) -> MuscleOutput {
         let f0 = self.max_isometric_force_n;
         let x = length_m * self.inv_optimal_length;
@@ -379,5 +504,59 @@ mod tests {
             .sum();
         assert!((l - wrapped).abs() < 1e-15, "{l} vs wrapped {wrapped}");
         assert!(wrapped > straight);
+    }
+    #[test]
+    fn fast_path_is_bit_identical_to_the_reference() {
+        // Random configurations of the preset muscles and of variants with other via points
+        // (unconditional, wrapping left or right, on other bodies), 1-4 heads on bodies before
+        // and after the origin: length and gradient must match the reference bit for bit.
+        let p = PlantParams::preset("litoria-caerulea").unwrap();
+        let c = Chain::from_params(&p);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let base: Vec<Muscle> = p.muscles.iter().map(|m| Muscle::from_params(m, &p)).collect();
+        let mut muscles = base.clone();
+        for (i, m) in base.iter().enumerate() {
+            for (via_body, wrap) in [(1, Some(Side::Right)), (2, None), (0, Some(Side::Left)), (3, Some(Side::Left))] {
+                let mut v = m.clone();
+                v.via = vec![PathPoint { body: via_body, local_m: Vector2::new(0.002, 0.001 * i as f64), wrap }];
+                for n_heads in 1..=4 {
+                    let mut w = v.clone();
+                    w.heads = (0..n_heads)
+                        .map(|h| Head {
+                            share: 1.0 / n_heads as f64,
+                            insertion: PathPoint { body: (h + 1 + i) % 5, local_m: Vector2::new(0.001 * h as f64, 0.0005), wrap: None },
+                        })
+                        .collect();
+                    w.origin.body = (i + n_heads) % 5;
+                    muscles.push(w.clone());
+                    w.via.clear();
+                    muscles.push(w);
+                }
+            }
+        }
+        let mut k = Kinematics::new(4);
+        let (mut g_fast, mut g_ref) = ([0.0; 4], [0.0; 4]);
+        let mut wrapped = 0;
+        for trial in 0..20_000 {
+            let q: [f64; 4] = std::array::from_fn(|_| (2.0 * next() - 1.0) * 3.5);
+            c.kinematics(&q, &[0.0; 4], &mut k);
+            let m = &muscles[trial % muscles.len()];
+            let l_fast = m.path_n(4, &k, &mut g_fast);
+            let l_ref = m.path_reference(4, &k, &mut g_ref);
+            assert_eq!(l_fast.to_bits(), l_ref.to_bits(), "length, muscle {} q={q:?}", trial % muscles.len());
+            for r in 0..4 {
+                assert_eq!(g_fast[r].to_bits(), g_ref[r].to_bits(), "dL/dq_{r}, muscle {} q={q:?}", trial % muscles.len());
+            }
+            if m.name == "hg" && m.via == base[1].via && (l_ref - m.path_reference_straight(&k)).abs() > 1e-12 {
+                wrapped += 1;
+            }
+        }
+        assert!(wrapped > 100, "the wrapping branch was exercised only {wrapped} times");
     }
 }
