@@ -69,6 +69,9 @@ def test_configs_load():
     for name, keys in dropped.items():
         cfg = load_config("ppo", "frogtongue/TongueTrack-v0", str(ROOT / "agents" / "configs" / "ablations" / f"{name}.yml"))
         assert set(base) - set(cfg) == keys and all(cfg[k] == base[k] for k in cfg), name
+    sac = load_config("sac", "frogtongue/TongueTrack-v0")
+    cfg = load_config("sac", "frogtongue/TongueTrack-v0", str(ROOT / "agents" / "configs" / "ablations" / "sac_default_ent_coef.yml"))
+    assert set(sac) - set(cfg) == {"ent_coef"} and all(cfg[k] == sac[k] for k in cfg)
     prey = load_config("ppo", "frogtongue/PreyStrike-v0")
     cfg = load_config("ppo", "frogtongue/PreyStrike-v0", str(ROOT / "agents" / "configs" / "ablations" / "ppo_neither.yml"))
     assert set(prey) - set(cfg) == {"action_init", "env_kwargs"} and all(cfg[k] == prey[k] for k in cfg)

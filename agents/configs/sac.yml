@@ -15,6 +15,8 @@ frogtongue/TongueTrack-v0:
   tau: 0.02
   train_freq: 1
   gradient_steps: 2
+  # the entropy coefficient is learned starting from 0.01, not SB3's 1.0 (docs/policies.md)
+  ent_coef: auto_0.01
   device: cpu
   policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"
 frogtongue/PreyStrike-v0:
