@@ -223,7 +223,8 @@ class LoadedPolicy:
         folder = pathlib.Path(folder)
         meta = json.loads((folder / "train.json").read_text(encoding="utf-8")) if (folder / "train.json").exists() else {}
         algo = algo or meta.get("algo", "ppo")
-        #: The env arguments the policy was trained with (e.g. ``max_excitation``): evaluate with them.
+        #: The env arguments the policy was trained with; evaluation (agents.compare, agents.evaluate)
+        #: keeps those that map actions (``max_excitation``), not randomization or reward weights.
         self.env_kwargs = dict(meta.get("env_kwargs") or {})
         self.model = {"ppo": PPO, "sac": SAC}[algo].load(folder / "model.zip", device="cpu")
         self.norm = None
