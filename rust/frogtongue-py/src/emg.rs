@@ -37,7 +37,10 @@ fn sos_arg(sos: &PyReadonlyArray2<'_, f64>) -> Result<Vec<[f64; 6]>, InputError>
     let view = sos.as_array();
     let shape = view.shape();
     if shape[1] != 6 {
-        return Err(InputError::new("sos", format!("must have shape (n_sections, 6), got ({}, {})", shape[0], shape[1])));
+        return Err(InputError::new(
+            "sos",
+            format!("must have shape (n_sections, 6), got ({}, {})", shape[0], shape[1]),
+        ));
     }
     Ok(view.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]]).collect())
 }
@@ -63,7 +66,13 @@ fn emg_butter<'py>(
 
 /// Second-order sections `(n_sections, 6)` of the same filter.
 #[pyfunction]
-fn emg_butter_sos<'py>(py: Python<'py>, order: i64, cutoff_hz: Vec<f64>, rate_hz: f64, btype: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn emg_butter_sos<'py>(
+    py: Python<'py>,
+    order: i64,
+    cutoff_hz: Vec<f64>,
+    rate_hz: f64,
+    btype: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let sos = guarded(py, || {
         let bt = BandType::parse(btype)?;
         Ok(emg::butter_sos(order_arg("order", order)?, &cutoff_hz, rate_hz, bt)?)
@@ -86,7 +95,11 @@ fn emg_filtfilt<'py>(
 
 /// `scipy.signal.sosfiltfilt(sos, x)` with its defaults.
 #[pyfunction]
-fn emg_sosfiltfilt<'py>(py: Python<'py>, sos: PyReadonlyArray2<'py, f64>, x: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn emg_sosfiltfilt<'py>(
+    py: Python<'py>,
+    sos: PyReadonlyArray2<'py, f64>,
+    x: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let sos = guarded(py, || Ok(sos_arg(&sos)?))?;
     let x = to_vec(&x);
     Ok(detached(py, || emg::sosfiltfilt(&sos, &x))?.into_pyarray(py))

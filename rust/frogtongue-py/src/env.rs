@@ -9,7 +9,9 @@
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use frogtongue::batch::{ActionMode, EnvBatch, EnvConfig, EnvState, EpisodeSpec, PreyTask, Reference, Task, TrackTask, ACTION_LEN};
+use frogtongue::batch::{
+    ActionMode, EnvBatch, EnvConfig, EnvState, EpisodeSpec, PreyTask, Reference, Task, TrackTask, ACTION_LEN,
+};
 use frogtongue::{Error, InputError};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -36,7 +38,12 @@ fn err(py: Python<'_>, e: impl Into<Error>) -> PyErr {
 }
 
 fn panic_err(py: Python<'_>, what: &str) -> PyErr {
-    py_exception(py, "FrogtongueError", format!("internal error in the native environment core (please report): panic during {what}"), &[])
+    py_exception(
+        py,
+        "FrogtongueError",
+        format!("internal error in the native environment core (please report): panic during {what}"),
+        &[],
+    )
 }
 
 fn take(weights: &mut HashMap<String, f64>, key: &str) -> Result<f64, InputError> {
@@ -76,7 +83,10 @@ fn env_batch_new(
     for (i, (t0, arr, model)) in references.iter().enumerate() {
         let a = arr.as_array();
         if a.ncols() != 5 {
-            return Err(err(py, InputError::new(format!("reference[{i}]"), format!("targets must have 5 columns, got {}", a.ncols()))));
+            return Err(err(
+                py,
+                InputError::new(format!("reference[{i}]"), format!("targets must have 5 columns, got {}", a.ncols())),
+            ));
         }
         let targets = a.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3], r[4]]).collect();
         refs.push(Reference { start_time_s: *t0, targets, model: *model });
@@ -86,7 +96,11 @@ fn env_batch_new(
         let mode = match action_mode {
             "normalized" => ActionMode::Normalized,
             "raw" => ActionMode::Raw,
-            other => return Err(InputError::new("action_mode", format!("must be \"normalized\" or \"raw\", got {other:?}")).into()),
+            other => {
+                return Err(
+                    InputError::new("action_mode", format!("must be \"normalized\" or \"raw\", got {other:?}")).into()
+                )
+            }
         };
         let task = match task {
             "track" => Task::Track(TrackTask {
@@ -108,12 +122,22 @@ fn env_batch_new(
                 start_time_s,
                 prey_box_m,
             }),
-            other => return Err(InputError::new("task", format!("must be \"track\" or \"prey\", got {other:?}")).into()),
+            other => {
+                return Err(InputError::new("task", format!("must be \"track\" or \"prey\", got {other:?}")).into())
+            }
         };
         if let Some(k) = w.keys().next() {
             return Err(InputError::new(k.clone(), "is not a weight of this task").into());
         }
-        let cfg = EnvConfig { physics_dt_s, n_substeps, action_mode: mode, max_jaw_torque_n_m, max_excitation, max_speed_rad_s, task };
+        let cfg = EnvConfig {
+            physics_dt_s,
+            n_substeps,
+            action_mode: mode,
+            max_jaw_torque_n_m,
+            max_excitation,
+            max_speed_rad_s,
+            task,
+        };
         EnvBatch::new(cfg, models, refs, n_envs, num_threads)
     })?;
     let (n, d, w) = (batch.n_envs(), batch.obs_len(), batch.info_len());
@@ -217,7 +241,10 @@ impl NativeEnvBatch {
         let mut view = obs.readwrite();
         let row = view.as_slice_mut().map_err(|e| err(py, InputError::new("obs", e.to_string())))?;
         if i >= self.batch.n_envs() {
-            return Err(err(py, InputError::new("index", format!("env {i} out of range (num_envs = {})", self.batch.n_envs()))));
+            return Err(err(
+                py,
+                InputError::new("index", format!("env {i} out of range (num_envs = {})", self.batch.n_envs())),
+            ));
         }
         let batch = &mut self.batch;
         guarded(py, || batch.reset(i, spec, &mut row[i * d..(i + 1) * d]))
@@ -243,7 +270,9 @@ impl NativeEnvBatch {
         let tr = trunc.as_slice_mut().map_err(bad)?;
         let inf = info.as_slice_mut().map_err(bad)?;
         let batch = &mut self.batch;
-        let result = py.detach(|| catch_unwind(AssertUnwindSafe(|| batch.step(a, if masked { Some(act) } else { None }, o, r, te, tr, inf))));
+        let result = py.detach(|| {
+            catch_unwind(AssertUnwindSafe(|| batch.step(a, if masked { Some(act) } else { None }, o, r, te, tr, inf)))
+        });
         match result {
             Ok(Ok(())) => Ok(()),
             Ok(Err(e)) => Err(err(py, e)),

@@ -35,7 +35,12 @@ fn problem(
             if let Some(i) = v.iter().position(|x| *x < 0.0) {
                 return Err(InputError::new(format!("excitation[{name:?}]"), format!("sample {i} is {} < 0", v[i])));
             }
-            Ok(ExcitationSource::Sampled(SampledSignal::new(&format!("excitation[{name:?}]"), exc_start_s[j], exc_rate_hz[j], v)?))
+            Ok(ExcitationSource::Sampled(SampledSignal::new(
+                &format!("excitation[{name:?}]"),
+                exc_start_s[j],
+                exc_rate_hz[j],
+                v,
+            )?))
         })
         .collect::<Result<Vec<_>, InputError>>()?;
     if series.len() != 5 {
@@ -51,7 +56,8 @@ fn problem(
             return Err(InputError::new("closing_duration_s", format!("must be >= 0, got {d}")).into());
         }
     }
-    if weights.len() != 5 || weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || weights.iter().sum::<f64>() <= 0.0 {
+    if weights.len() != 5 || weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || weights.iter().sum::<f64>() <= 0.0
+    {
         return Err(InputError::new("weights", "need 5 finite non-negative weights with a positive sum").into());
     }
     if !(rmse_weight.is_finite() && rmse_weight >= 0.0) {
@@ -91,10 +97,25 @@ fn evaluate_open_loop<'py>(
     rmse_weight: f64,
     weights: Vec<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let p = guarded(py, || problem(&plant, time_s, series, exc_start_s, exc_rate_hz, exc_values, dt_s, closing_duration_s, rmse_weight, weights))?;
+    let p = guarded(py, || {
+        problem(
+            &plant,
+            time_s,
+            series,
+            exc_start_s,
+            exc_rate_hz,
+            exc_values,
+            dt_s,
+            closing_duration_s,
+            rmse_weight,
+            weights,
+        )
+    })?;
     let e = guarded(py, || {
         if x.len() != p.n_params() || x.iter().any(|v| !v.is_finite()) {
-            return Err(InputError::new("x", format!("expected {} finite parameters, got {:?}", p.n_params(), x)).into());
+            return Err(
+                InputError::new("x", format!("expected {} finite parameters, got {:?}", p.n_params(), x)).into()
+            );
         }
         Ok(())
     })
@@ -128,7 +149,20 @@ fn fit_open_loop<'py>(
     weights: Vec<f64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let p = guarded(py, || problem(&plant, time_s, series, exc_start_s, exc_rate_hz, exc_values, dt_s, closing_duration_s, rmse_weight, weights))?;
+    let p = guarded(py, || {
+        problem(
+            &plant,
+            time_s,
+            series,
+            exc_start_s,
+            exc_rate_hz,
+            exc_values,
+            dt_s,
+            closing_duration_s,
+            rmse_weight,
+            weights,
+        )
+    })?;
     let opts = DeOptions { population, generations, seed, mutation, crossover };
     let mut callback_error: Option<PyErr> = None;
     let outcome = py.detach(|| {
@@ -152,7 +186,14 @@ fn fit_open_loop<'py>(
     let outcome = match outcome {
         Ok(Ok(o)) => o,
         Ok(Err(e)) => return Err(guarded(py, || Err::<(), Error>(e.into())).unwrap_err()),
-        Err(_) => return Err(py_exception(py, "FrogtongueError", "internal error in the native fitter (please report)".into(), &[])),
+        Err(_) => {
+            return Err(py_exception(
+                py,
+                "FrogtongueError",
+                "internal error in the native fitter (please report)".into(),
+                &[],
+            ))
+        }
     };
     let d = evaluation_dict(py, &outcome.best)?;
     d.set_item("x", outcome.best_x.clone())?;

@@ -35,7 +35,12 @@ fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
     match e {
         Error::Parameter(p) => {
             let field = p.field().to_string();
-            py_exception(py, "ParameterError", p.to_string(), &[("field", field.into_pyobject(py).unwrap().into_any().unbind())])
+            py_exception(
+                py,
+                "ParameterError",
+                p.to_string(),
+                &[("field", field.into_pyobject(py).unwrap().into_any().unbind())],
+            )
         }
         Error::Input(i) | Error::Simulation(SimulationError::Input(i)) => input_error(py, i),
         Error::Simulation(SimulationError::Diverged { time_s, reason, state }) => {
@@ -50,7 +55,12 @@ fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
 /// `SimulationDiverged` carrying where it happened.
 fn diverged(py: Python<'_>, message: String, time_s: f64, state: Vec<f64>) -> PyErr {
     let state = state.into_pyarray(py).into_any().unbind();
-    py_exception(py, "SimulationDiverged", message, &[("time_s", time_s.into_pyobject(py).unwrap().into_any().unbind()), ("state", state)])
+    py_exception(
+        py,
+        "SimulationDiverged",
+        message,
+        &[("time_s", time_s.into_pyobject(py).unwrap().into_any().unbind()), ("state", state)],
+    )
 }
 
 fn input_error(py: Python<'_>, i: InputError) -> PyErr {
@@ -69,7 +79,12 @@ pub(crate) fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> Result<T, Error>) -
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            Err(py_exception(py, "FrogtongueError", format!("internal error in the native core (please report): {what}"), &[]))
+            Err(py_exception(
+                py,
+                "FrogtongueError",
+                format!("internal error in the native core (please report): {what}"),
+                &[],
+            ))
         }
     }
 }
@@ -196,7 +211,9 @@ impl NativePlant {
             let mut s = self.model.scratch();
             let a = self.model.rigid_body_accelerations(&q, &u, &tau, &mut s);
             if a.iter().any(|v| !v.is_finite()) {
-                return Err(InputError::new("q", "the mass matrix is not positive definite at this configuration").into());
+                return Err(
+                    InputError::new("q", "the mass matrix is not positive definite at this configuration").into()
+                );
             }
             Ok(a)
         })?;
@@ -205,7 +222,14 @@ impl NativePlant {
 
     /// Wall-clock seconds of `repeats` core rollouts of the default strike (no Python in the
     /// loop, GIL released): the baseline that `benchmarks/bench_plant.py` compares `simulate` to.
-    fn time_default_rollouts(&self, py: Python<'_>, duration_s: f64, dt_s: f64, output_rate_hz: f64, repeats: usize) -> PyResult<Vec<f64>> {
+    fn time_default_rollouts(
+        &self,
+        py: Python<'_>,
+        duration_s: f64,
+        dt_s: f64,
+        output_rate_hz: f64,
+        repeats: usize,
+    ) -> PyResult<Vec<f64>> {
         let model = &self.model;
         let mut opts = SimOptions::new(model.params.strike.start_time_s, duration_s);
         opts.integrator = Integrator::rk4(dt_s);
@@ -228,7 +252,12 @@ impl NativePlant {
         match out {
             Ok(Ok(v)) => Ok(v),
             Ok(Err(e)) => Err(to_pyerr(py, e.into())),
-            Err(_) => Err(py_exception(py, "FrogtongueError", "internal error in the native core (please report)".into(), &[])),
+            Err(_) => Err(py_exception(
+                py,
+                "FrogtongueError",
+                "internal error in the native core (please report)".into(),
+                &[],
+            )),
         }
     }
 
@@ -269,24 +298,36 @@ impl NativePlant {
         let model = &self.model;
         let m = model.n_muscles();
         // Copy every input into Rust before releasing the GIL.
-        let jaw_series: Option<Vec<f64>> = jaw_torque.map(|a| a.as_slice().map(|s| s.to_vec()).unwrap_or_else(|_| a.as_array().to_vec()));
+        let jaw_series: Option<Vec<f64>> =
+            jaw_torque.map(|a| a.as_slice().map(|s| s.to_vec()).unwrap_or_else(|_| a.as_array().to_vec()));
         let series: Vec<Option<Vec<f64>>> = exc_series
             .into_iter()
             .map(|o| o.map(|a| a.as_slice().map(|s| s.to_vec()).unwrap_or_else(|_| a.as_array().to_vec())))
             .collect();
         let prepared = guarded(py, || {
-            let lens = [exc_kind.len(), exc_value.len(), series.len(), exc_rate_hz.len(), exc_start_s.len(), exc_scale.len()];
+            let lens =
+                [exc_kind.len(), exc_value.len(), series.len(), exc_rate_hz.len(), exc_start_s.len(), exc_scale.len()];
             if lens.iter().any(|&l| l != m) {
-                return Err(InputError::new("excitation", format!("expected one entry per muscle ({m}), got {lens:?}")).into());
+                return Err(InputError::new(
+                    "excitation",
+                    format!("expected one entry per muscle ({m}), got {lens:?}"),
+                )
+                .into());
             }
             let mut inputs = OpenLoop::default_strike(&model.params);
             if let Some(p) = &pulses {
                 let list: Vec<PulseParams> = p
                     .iter()
-                    .map(|&(onset_s, torque_n_m, duration_s, until_closed)| PulseParams { onset_s, torque_n_m, duration_s, until_closed })
+                    .map(|&(onset_s, torque_n_m, duration_s, until_closed)| PulseParams {
+                        onset_s,
+                        torque_n_m,
+                        duration_s,
+                        until_closed,
+                    })
                     .collect();
                 for (i, pp) in list.iter().enumerate() {
-                    validate_pulse(&format!("pulses[{i}]"), pp).map_err(|e| InputError::new(format!("pulses[{i}]"), e.to_string()))?;
+                    validate_pulse(&format!("pulses[{i}]"), pp)
+                        .map_err(|e| InputError::new(format!("pulses[{i}]"), e.to_string()))?;
                 }
                 inputs.set_pulses(&list);
             }
@@ -317,7 +358,11 @@ impl NativePlant {
                 };
                 if let Some(sc) = exc_scale[j] {
                     if !(sc.is_finite() && sc >= 0.0) {
-                        return Err(InputError::new(format!("excitation_scale[{name:?}]"), format!("must be finite and >= 0, got {sc}")).into());
+                        return Err(InputError::new(
+                            format!("excitation_scale[{name:?}]"),
+                            format!("must be finite and >= 0, got {sc}"),
+                        )
+                        .into());
                     }
                     inputs.scale[j] = sc;
                 } else if exc_kind[j] != "default" {
@@ -335,7 +380,11 @@ impl NativePlant {
                     }
                     i
                 }
-                other => return Err(InputError::new("integrator", format!("must be \"rk4\" or \"dopri5\", got {other:?}")).into()),
+                other => {
+                    return Err(
+                        InputError::new("integrator", format!("must be \"rk4\" or \"dopri5\", got {other:?}")).into()
+                    )
+                }
             };
             let mut opts = SimOptions::new(start_time_s.unwrap_or(model.params.strike.start_time_s), duration_s);
             opts.integrator = integ;
@@ -356,7 +405,14 @@ impl NativePlant {
         let traj = match result {
             Ok(Ok(t)) => t,
             Ok(Err(e)) => return Err(to_pyerr(py, e.into())),
-            Err(_) => return Err(py_exception(py, "FrogtongueError", "internal error in the native core (please report): panic during simulate".into(), &[])),
+            Err(_) => {
+                return Err(py_exception(
+                    py,
+                    "FrogtongueError",
+                    "internal error in the native core (please report): panic during simulate".into(),
+                    &[],
+                ))
+            }
         };
         let out = PyDict::new(py);
         let n_samples = traj.len();

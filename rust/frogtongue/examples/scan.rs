@@ -44,7 +44,10 @@ fn main() {
                 t_reach = t;
             }
         }
-        let sel: Vec<f64> = (0..traj.len()).filter(|&i| traj.time_s[i] >= 0.0 && traj.time_s[i] <= 0.1).flat_map(|i| traj.row(&traj.tongue_tip_xy_m, i).to_vec()).collect();
+        let sel: Vec<f64> = (0..traj.len())
+            .filter(|&i| traj.time_s[i] >= 0.0 && traj.time_s[i] <= 0.1)
+            .flat_map(|i| traj.row(&traj.tongue_tip_xy_m, i).to_vec())
+            .collect();
         tips.push(sel);
         let last = traj.len() - 1;
         let tip = traj.row(&traj.tongue_tip_xy_m, last);
@@ -60,7 +63,10 @@ fn main() {
     }
     if tips.len() == 2 {
         let n = tips[0].len() / 2;
-        let d: f64 = (0..n).map(|i| (tips[0][2*i]-tips[1][2*i]).powi(2) + (tips[0][2*i+1]-tips[1][2*i+1]).powi(2)).sum::<f64>() / n as f64;
+        let d: f64 = (0..n)
+            .map(|i| (tips[0][2 * i] - tips[1][2 * i]).powi(2) + (tips[0][2 * i + 1] - tips[1][2 * i + 1]).powi(2))
+            .sum::<f64>()
+            / n as f64;
         println!("rms tip path change gg default vs 0 (0-100 ms): {:.2} mm", d.sqrt() * 1e3);
     }
 }

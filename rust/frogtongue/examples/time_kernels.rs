@@ -65,7 +65,8 @@ fn main() {
             let force = || mu.force(black_box(0.2), black_box(0.012), black_box(-0.01)).force_n;
             part(&format!("force {}", mu.name), min_of(15, reps, || _ = black_box(force())));
         }
-        let limits = || model.limits.iter().map(|l| l.torque_n_m(black_box(q[l.joint]), black_box(u[l.joint]))).sum::<f64>();
+        let limits =
+            || model.limits.iter().map(|l| l.torque_n_m(black_box(q[l.joint]), black_box(u[l.joint]))).sum::<f64>();
         part("limits", min_of(15, reps, || _ = black_box(limits())));
         part("load inputs", min_of(15, reps, || model.load_inputs(black_box(T), &inputs, &mut s)));
         part(
@@ -93,5 +94,9 @@ fn main() {
         let mut ol = OpenLoop::default_strike(&model.params);
         black_box(simulate(&model, &mut ol, &y0, &opts).unwrap());
     });
-    println!("rollout 200 ms @ 0.1 ms: {:.3} ms (min of {rounds}) = {:.0} ns per substep", best * 1e3, best / 2000.0 * 1e9);
+    println!(
+        "rollout 200 ms @ 0.1 ms: {:.3} ms (min of {rounds}) = {:.0} ns per substep",
+        best * 1e3,
+        best / 2000.0 * 1e9
+    );
 }

@@ -82,7 +82,9 @@ impl ExcitationSource {
         match self {
             ExcitationSource::Silent => 0.0,
             ExcitationSource::Constant(c) => *c,
-            ExcitationSource::Bursts(b) => b.iter().filter(|b| t_s >= b.onset_s && t_s < b.offset_s).map(|b| b.level).sum(),
+            ExcitationSource::Bursts(b) => {
+                b.iter().filter(|b| t_s >= b.onset_s && t_s < b.offset_s).map(|b| b.level).sum()
+            }
             ExcitationSource::Sampled(s) => s.value(t_s),
         }
     }

@@ -155,7 +155,10 @@ impl EnvConfig {
                 }
                 let b = p.prey_box_m;
                 if !(b.iter().all(|v| v.is_finite()) && b[0] <= b[1] && b[2] <= b[3]) {
-                    return Err(InputError::new("prey_box_m", format!("must be finite with x_min <= x_max, y_min <= y_max, got {b:?}")));
+                    return Err(InputError::new(
+                        "prey_box_m",
+                        format!("must be finite with x_min <= x_max, y_min <= y_max, got {b:?}"),
+                    ));
                 }
             }
         }
@@ -309,11 +312,17 @@ pub struct EnvBatch {
 fn action_muscles(model: &Model) -> Result<[usize; 2], ParameterError> {
     let find = |name: &str| {
         model.muscles.iter().position(|m| m.name == name).ok_or_else(|| {
-            ParameterError::invalid("muscle", format!("the environments need muscles named \"gg\" and \"hg\"; missing {name:?}"))
+            ParameterError::invalid(
+                "muscle",
+                format!("the environments need muscles named \"gg\" and \"hg\"; missing {name:?}"),
+            )
         })
     };
     if model.n_muscles() != 2 {
-        return Err(ParameterError::invalid("muscle", format!("the environments need exactly 2 muscles (gg, hg), got {}", model.n_muscles())));
+        return Err(ParameterError::invalid(
+            "muscle",
+            format!("the environments need exactly 2 muscles (gg, hg), got {}", model.n_muscles()),
+        ));
     }
     Ok([find("gg")?, find("hg")?])
 }
@@ -338,7 +347,9 @@ impl EnvBatch {
         for model in &base_models {
             action_muscles(model)?;
             if model.n_segments() != n || model.n_muscles() != m {
-                return Err(InputError::new("plant", "every plant of a batch must have the same segments and muscles").into());
+                return Err(
+                    InputError::new("plant", "every plant of a batch must have the same segments and muscles").into()
+                );
             }
         }
         match &cfg.task {
@@ -501,7 +512,13 @@ impl EnvBatch {
                     }
                 }
                 let block = |out: &mut Vec<(String, &'static str, f64, f64)>, suffix: String| {
-                    let names = ["target_gape", "target_jaw_tip_x", "target_jaw_tip_y", "target_tongue_tip_x", "target_tongue_tip_y"];
+                    let names = [
+                        "target_gape",
+                        "target_jaw_tip_x",
+                        "target_jaw_tip_y",
+                        "target_tongue_tip_x",
+                        "target_tongue_tip_y",
+                    ];
                     let units = ["rad", "m", "m", "m", "m"];
                     for c in 0..5 {
                         out.push((format!("{}{suffix}", names[c]), units[c], lo[c], hi[c]));
@@ -529,7 +546,9 @@ impl EnvBatch {
     /// Start a new episode for plant `i` and write its first observation into `obs` (one row).
     pub fn reset(&mut self, i: usize, spec: EpisodeSpec, obs: &mut [f32]) -> Result<(), Error> {
         if i >= self.slots.len() {
-            return Err(InputError::new("index", format!("env {i} out of range (num_envs = {})", self.slots.len())).into());
+            return Err(
+                InputError::new("index", format!("env {i} out of range (num_envs = {})", self.slots.len())).into()
+            );
         }
         let (model, t_origin, n_steps) = self.episode_model(&spec)?;
         let y = Self::initial_state(&model, &spec)?;
@@ -544,18 +563,27 @@ impl EnvBatch {
         let (base, t_origin, n_steps) = match &self.cfg.task {
             Task::Track(_) => {
                 let r = self.references.get(spec.reference).ok_or_else(|| {
-                    InputError::new("reference", format!("index {} out of range ({} references)", spec.reference, self.references.len()))
+                    InputError::new(
+                        "reference",
+                        format!("index {} out of range ({} references)", spec.reference, self.references.len()),
+                    )
                 })?;
                 (r.model, r.start_time_s, r.n_steps())
             }
             Task::Prey(p) => {
                 if spec.reference >= self.base_models.len() {
-                    return Err(InputError::new("reference", format!("model index {} out of range", spec.reference)).into());
+                    return Err(
+                        InputError::new("reference", format!("model index {} out of range", spec.reference)).into()
+                    );
                 }
                 let [x, y] = spec.prey_xy_m;
                 let b = p.prey_box_m;
                 if !(x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3]) {
-                    return Err(InputError::new("prey_xy_m", format!("{:?} lies outside the prey region {b:?}", spec.prey_xy_m)).into());
+                    return Err(InputError::new(
+                        "prey_xy_m",
+                        format!("{:?} lies outside the prey region {b:?}", spec.prey_xy_m),
+                    )
+                    .into());
                 }
                 (spec.reference, p.start_time_s, p.episode_steps)
             }
@@ -613,7 +641,10 @@ impl EnvBatch {
     fn check_speeds(&self, y: &[f64], n: usize) -> Result<(), InputError> {
         let w = self.cfg.max_speed_rad_s;
         if let Some(j) = y[n..2 * n].iter().position(|u| u.abs() > w) {
-            return Err(InputError::new("state", format!("joint rate {j} = {} rad/s exceeds max_speed_rad_s = {w}", y[n + j])));
+            return Err(InputError::new(
+                "state",
+                format!("joint rate {j} = {} rad/s exceeds max_speed_rad_s = {w}", y[n + j]),
+            ));
         }
         Ok(())
     }
@@ -645,7 +676,14 @@ impl EnvBatch {
         if !slot.ready {
             return Err(InputError::new("state", "the environment has not been reset"));
         }
-        Ok(EnvState { version: STATE_VERSION, spec: slot.spec.clone(), y: slot.y.clone(), k: slot.k, step: slot.step, diverged: slot.diverged })
+        Ok(EnvState {
+            version: STATE_VERSION,
+            spec: slot.spec.clone(),
+            y: slot.y.clone(),
+            k: slot.k,
+            step: slot.step,
+            diverged: slot.diverged,
+        })
     }
 
     /// Restore plant `i` from a snapshot and write its observation.
@@ -654,11 +692,19 @@ impl EnvBatch {
             return Err(InputError::new("index", format!("env {i} out of range")).into());
         }
         if state.version != STATE_VERSION {
-            return Err(InputError::new("state", format!("version {} is not supported (expected {STATE_VERSION})", state.version)).into());
+            return Err(InputError::new(
+                "state",
+                format!("version {} is not supported (expected {STATE_VERSION})", state.version),
+            )
+            .into());
         }
         let (model, t_origin, n_steps) = self.episode_model(&state.spec)?;
         if state.y.len() != model.state_len() {
-            return Err(InputError::new("state", format!("y has {} values, the plant needs {}", state.y.len(), model.state_len())).into());
+            return Err(InputError::new(
+                "state",
+                format!("y has {} values, the plant needs {}", state.y.len(), model.state_len()),
+            )
+            .into());
         }
         if let Some(j) = state.y.iter().position(|v| !v.is_finite()) {
             return Err(InputError::new("state", format!("y[{j}] is {}", state.y[j])).into());
@@ -666,7 +712,11 @@ impl EnvBatch {
         self.check_speeds(&state.y, model.n_segments())?;
         let per_step = self.cfg.n_substeps as u64;
         if state.k != state.step as u64 * per_step {
-            return Err(InputError::new("state", format!("k = {} does not match step = {} × {per_step} substeps", state.k, state.step)).into());
+            return Err(InputError::new(
+                "state",
+                format!("k = {} does not match step = {} × {per_step} substeps", state.k, state.step),
+            )
+            .into());
         }
         self.install(i, model, t_origin, n_steps, state);
         self.write_obs(i, obs);
@@ -678,7 +728,10 @@ impl EnvBatch {
     fn check_actions(&self, actions: &[f32], active: Option<&[bool]>) -> Result<(), InputError> {
         let need = self.slots.len() * ACTION_LEN;
         if actions.len() != need {
-            return Err(InputError::new("action", format!("expected {need} values ({} envs × {ACTION_LEN}), got {}", self.slots.len(), actions.len())));
+            return Err(InputError::new(
+                "action",
+                format!("expected {need} values ({} envs × {ACTION_LEN}), got {}", self.slots.len(), actions.len()),
+            ));
         }
         let stepped = |p: usize| active.is_none_or(|a| a[p / ACTION_LEN]);
         if let Some(p) = (0..actions.len()).find(|&p| actions[p].is_nan() && stepped(p)) {
@@ -719,12 +772,20 @@ impl EnvBatch {
         }
         self.check_actions(actions, active)?;
         let (d, w) = (self.obs_len, self.info_len());
-        if obs.len() != n * d || reward.len() != n || terminated.len() != n || truncated.len() != n || info.len() != n * w {
+        if obs.len() != n * d
+            || reward.len() != n
+            || terminated.len() != n
+            || truncated.len() != n
+            || info.len() != n * w
+        {
             return Err(InputError::new("buffers", "output buffers do not match the batch size"));
         }
         let cfg: &EnvConfig = &self.cfg;
         let refs = &self.references;
-        type Item<'a> = (((((((usize, &'a mut Slot), &'a [f32]), &'a mut [f32]), &'a mut f64), &'a mut bool), &'a mut bool), &'a mut [f64]);
+        type Item<'a> = (
+            ((((((usize, &'a mut Slot), &'a [f32]), &'a mut [f32]), &'a mut f64), &'a mut bool), &'a mut bool),
+            &'a mut [f64],
+        );
         let run = |item: Item<'_>| {
             let (((((((i, slot), act), obs), reward), term), trunc), info) = item;
             if active.is_some_and(|a| !a[i]) {
@@ -735,7 +796,13 @@ impl EnvBatch {
         };
         let slots = &mut self.slots;
         if n == 1 {
-            run((((((((0, &mut slots[0]), actions), &mut obs[..]), &mut reward[0]), &mut terminated[0]), &mut truncated[0]), &mut info[..]));
+            run((
+                (
+                    (((((0, &mut slots[0]), actions), &mut obs[..]), &mut reward[0]), &mut terminated[0]),
+                    &mut truncated[0],
+                ),
+                &mut info[..],
+            ));
             return Ok(());
         }
         let mut par = move || {
@@ -1015,7 +1082,14 @@ mod tests {
     }
 
     fn spec() -> EpisodeSpec {
-        EpisodeSpec { reference: 0, prey_xy_m: [0.0; 2], muscle_strength: vec![], segment_mass: vec![], q_offset_rad: vec![], u_offset_rad_s: vec![] }
+        EpisodeSpec {
+            reference: 0,
+            prey_xy_m: [0.0; 2],
+            muscle_strength: vec![],
+            segment_mass: vec![],
+            q_offset_rad: vec![],
+            u_offset_rad_s: vec![],
+        }
     }
 
     struct Bufs {
@@ -1028,7 +1102,13 @@ mod tests {
 
     fn bufs(b: &EnvBatch) -> Bufs {
         let n = b.n_envs();
-        Bufs { obs: vec![0.0; n * b.obs_len()], reward: vec![0.0; n], term: vec![false; n], trunc: vec![false; n], info: vec![0.0; n * b.info_len()] }
+        Bufs {
+            obs: vec![0.0; n * b.obs_len()],
+            reward: vec![0.0; n],
+            term: vec![false; n],
+            trunc: vec![false; n],
+            info: vec![0.0; n * b.info_len()],
+        }
     }
 
     fn step(b: &mut EnvBatch, bf: &mut Bufs, actions: &[f32]) {
@@ -1075,7 +1155,12 @@ mod tests {
             step(&mut b, &mut bf, &[tau as f32, c[0] as f32, c[1] as f32]);
         }
         let mut ol = OpenLoop::silent(2);
-        ol.set_pulses(&[PulseParams { onset_s: -1.0, torque_n_m: tau as f32 as f64, duration_s: None, until_closed: false }]);
+        ol.set_pulses(&[PulseParams {
+            onset_s: -1.0,
+            torque_n_m: tau as f32 as f64,
+            duration_s: None,
+            until_closed: false,
+        }]);
         ol.excitation = c.iter().map(|&v| ExcitationSource::Constant(v as f32 as f64)).collect();
         let mut opts = SimOptions::new(-0.01, 0.05);
         opts.output_rate_hz = 20.0;
@@ -1093,7 +1178,9 @@ mod tests {
         let n = 5;
         let mut big = EnvBatch::new(track_cfg(), vec![model.clone()], vec![reference(40)], n, None).unwrap();
         let mut bb = bufs(&big);
-        let mut singles: Vec<EnvBatch> = (0..n).map(|_| EnvBatch::new(track_cfg(), vec![model.clone()], vec![reference(40)], 1, None).unwrap()).collect();
+        let mut singles: Vec<EnvBatch> = (0..n)
+            .map(|_| EnvBatch::new(track_cfg(), vec![model.clone()], vec![reference(40)], 1, None).unwrap())
+            .collect();
         let mut sb: Vec<Bufs> = singles.iter().map(bufs).collect();
         for i in 0..n {
             let mut sp = spec();
@@ -1125,7 +1212,17 @@ mod tests {
         b.reset(0, spec(), &mut bf.obs[..d]).unwrap();
         b.reset(1, spec(), &mut bf.obs[d..]).unwrap();
         let before = b.get_state(1).unwrap();
-        let err = b.step(&[0.0, 0.0, 0.0, 0.0, f32::NAN, 0.0], None, &mut bf.obs, &mut bf.reward, &mut bf.term, &mut bf.trunc, &mut bf.info).unwrap_err();
+        let err = b
+            .step(
+                &[0.0, 0.0, 0.0, 0.0, f32::NAN, 0.0],
+                None,
+                &mut bf.obs,
+                &mut bf.reward,
+                &mut bf.term,
+                &mut bf.trunc,
+                &mut bf.info,
+            )
+            .unwrap_err();
         assert!(err.message.contains("actions[1, 1]"), "{err}");
         assert_eq!(b.get_state(1).unwrap(), before);
     }

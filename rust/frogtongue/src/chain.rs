@@ -27,13 +27,34 @@ use crate::params::PlantParams;
 macro_rules! with_const_n {
     ($n:expr, |$c:ident| $body:expr) => {
         match $n {
-            1 => { let $c = 1; $body }
-            2 => { let $c = 2; $body }
-            3 => { let $c = 3; $body }
-            4 => { let $c = 4; $body }
-            5 => { let $c = 5; $body }
-            6 => { let $c = 6; $body }
-            n => { let $c = n; $body }
+            1 => {
+                let $c = 1;
+                $body
+            }
+            2 => {
+                let $c = 2;
+                $body
+            }
+            3 => {
+                let $c = 3;
+                $body
+            }
+            4 => {
+                let $c = 4;
+                $body
+            }
+            5 => {
+                let $c = 5;
+                $body
+            }
+            6 => {
+                let $c = 6;
+                $body
+            }
+            n => {
+                let $c = n;
+                $body
+            }
         }
     };
 }
@@ -268,7 +289,9 @@ impl Chain {
         self.segments
             .iter()
             .enumerate()
-            .map(|(i, s)| 0.5 * (s.mass_kg * k.com_vel_m_s[i].norm_squared() + s.inertia_kg_m2 * k.omega_rad_s[i].powi(2)))
+            .map(|(i, s)| {
+                0.5 * (s.mass_kg * k.com_vel_m_s[i].norm_squared() + s.inertia_kg_m2 * k.omega_rad_s[i].powi(2))
+            })
             .sum()
     }
 
@@ -298,7 +321,9 @@ impl Chain {
             .iter()
             .enumerate()
             .skip(1)
-            .map(|(i, s)| s.mass_kg * cross(k.com_m[i] - s_pos, k.com_vel_m_s[i] - s_vel) + s.inertia_kg_m2 * k.omega_rad_s[i])
+            .map(|(i, s)| {
+                s.mass_kg * cross(k.com_m[i] - s_pos, k.com_vel_m_s[i] - s_vel) + s.inertia_kg_m2 * k.omega_rad_s[i]
+            })
             .sum()
     }
 }
@@ -389,7 +414,12 @@ mod tests {
         for n in 1..=8 {
             let c = Chain {
                 segments: (0..n)
-                    .map(|i| Segment { length_m: 0.01, mass_kg: 1e-4, com_local_m: Vector2::new(0.005, 0.0), inertia_kg_m2: 1e-9 * i as f64 })
+                    .map(|i| Segment {
+                        length_m: 0.01,
+                        mass_kg: 1e-4,
+                        com_local_m: Vector2::new(0.005, 0.0),
+                        inertia_kg_m2: 1e-9 * i as f64,
+                    })
                     .collect(),
                 gravity_m_s2: Vector2::zeros(),
             };

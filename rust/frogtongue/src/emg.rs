@@ -205,7 +205,10 @@ fn validate_design(order: usize, cutoff_hz: &[f64], rate_hz: f64, btype: BandTyp
     let need = btype.n_cutoffs();
     if cutoff_hz.len() != need {
         let what = if need == 1 { "one cutoff frequency" } else { "two cutoff frequencies (low, high)" };
-        return Err(InputError::new("cutoff_hz", format!("a {} filter takes {what}, got {}", btype.name(), cutoff_hz.len())));
+        return Err(InputError::new(
+            "cutoff_hz",
+            format!("a {} filter takes {what}, got {}", btype.name(), cutoff_hz.len()),
+        ));
     }
     let nyquist = rate_hz / 2.0;
     for &c in cutoff_hz {
@@ -218,7 +221,10 @@ fn validate_design(order: usize, cutoff_hz: &[f64], rate_hz: f64, btype: BandTyp
         }
     }
     if need == 2 && cutoff_hz[0] >= cutoff_hz[1] {
-        return Err(InputError::new("cutoff_hz", format!("the band edges must increase, got {} >= {} Hz", cutoff_hz[0], cutoff_hz[1])));
+        return Err(InputError::new(
+            "cutoff_hz",
+            format!("the band edges must increase, got {} >= {} Hz", cutoff_hz[0], cutoff_hz[1]),
+        ));
     }
     Ok(())
 }
@@ -233,7 +239,8 @@ pub fn butter_zpk(order: usize, cutoff_hz: &[f64], rate_hz: f64, btype: BandType
     // Analog prototype (buttap): no zeros, poles -exp(iπm/2N) for m = -N+1, -N+3, ..., N-1.
     // (The angle is rounded as numpy does it: (π·m)·(1/2N), complex division by a real.)
     let inv_2n = 1.0 / (2.0 * n as f64);
-    let mut poles: Vec<Complex> = (0..n).map(|j| -Complex::expi(PI * (2.0 * j as f64 - n as f64 + 1.0) * inv_2n)).collect();
+    let mut poles: Vec<Complex> =
+        (0..n).map(|j| -Complex::expi(PI * (2.0 * j as f64 - n as f64 + 1.0) * inv_2n)).collect();
     let mut zeros: Vec<Complex> = Vec::new();
     let mut k = 1.0;
     // Prewarp for the bilinear transform with fs = 2 (normalized frequencies).
@@ -251,7 +258,9 @@ pub fn butter_zpk(order: usize, cutoff_hz: &[f64], rate_hz: f64, btype: BandType
         BandType::Highpass => {
             // lp2hp_zpk
             let wo = warped[0];
-            let gain = (prod(&zeros.iter().map(|&z| -z).collect::<Vec<_>>()) / prod(&poles.iter().map(|&p| -p).collect::<Vec<_>>())).re;
+            let gain = (prod(&zeros.iter().map(|&z| -z).collect::<Vec<_>>())
+                / prod(&poles.iter().map(|&p| -p).collect::<Vec<_>>()))
+            .re;
             zeros.iter_mut().for_each(|z| *z = Complex::real(wo) / *z);
             poles.iter_mut().for_each(|p| *p = Complex::real(wo) / *p);
             zeros.extend(std::iter::repeat_n(Complex::real(0.0), degree));
@@ -275,7 +284,9 @@ pub fn butter_zpk(order: usize, cutoff_hz: &[f64], rate_hz: f64, btype: BandType
             let gain = if btype == BandType::Bandpass {
                 bw.powi(degree as i32)
             } else {
-                (prod(&zeros.iter().map(|&z| -z).collect::<Vec<_>>()) / prod(&poles.iter().map(|&p| -p).collect::<Vec<_>>())).re
+                (prod(&zeros.iter().map(|&z| -z).collect::<Vec<_>>())
+                    / prod(&poles.iter().map(|&p| -p).collect::<Vec<_>>()))
+                .re
             };
             let mut z_new = split(&zeros);
             let p_new = split(&poles);
@@ -293,7 +304,9 @@ pub fn butter_zpk(order: usize, cutoff_hz: &[f64], rate_hz: f64, btype: BandType
     // bilinear_zpk with fs = 2: z = (2fs + s)/(2fs - s); excess poles get zeros at z = -1.
     let fs2 = Complex::real(2.0 * fs);
     let degree = poles.len() - zeros.len();
-    let gain = (prod(&zeros.iter().map(|&z| fs2 - z).collect::<Vec<_>>()) / prod(&poles.iter().map(|&p| fs2 - p).collect::<Vec<_>>())).re;
+    let gain = (prod(&zeros.iter().map(|&z| fs2 - z).collect::<Vec<_>>())
+        / prod(&poles.iter().map(|&p| fs2 - p).collect::<Vec<_>>()))
+    .re;
     let mut z_z: Vec<Complex> = zeros.iter().map(|&z| (fs2 + z) / (fs2 - z)).collect();
     let p_z: Vec<Complex> = poles.iter().map(|&p| (fs2 + p) / (fs2 - p)).collect();
     z_z.extend(std::iter::repeat_n(Complex::real(-1.0), degree));
@@ -323,7 +336,12 @@ pub fn zpk_to_ba(zpk: &Zpk) -> (Vec<f64>, Vec<f64>) {
 
 /// Digital Butterworth filter as transfer-function coefficients `(b, a)`, highest power first,
 /// `a[0] = 1`: `scipy.signal.butter(order, cutoff_hz, btype, fs=rate_hz)`.
-pub fn butter_ba(order: usize, cutoff_hz: &[f64], rate_hz: f64, btype: BandType) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+pub fn butter_ba(
+    order: usize,
+    cutoff_hz: &[f64],
+    rate_hz: f64,
+    btype: BandType,
+) -> Result<(Vec<f64>, Vec<f64>), InputError> {
     Ok(zpk_to_ba(&butter_zpk(order, cutoff_hz, rate_hz, btype)?))
 }
 
@@ -797,16 +815,20 @@ pub fn process(raw: &[f64], rate_hz: f64, opts: &EmgOptions) -> Result<EmgStages
     if !opts.start_s.is_finite() {
         return Err(InputError::new("start_s", format!("must be finite, got {}", opts.start_s)));
     }
-    let rename = |arg: &'static str| move |e: InputError| {
-        let argument = match e.argument.as_str() {
-            "cutoff_hz" => format!("{arg}_hz"),
-            "order" => format!("{arg}_order"),
-            _ => e.argument.clone(),
-        };
-        InputError::new(argument, e.message)
+    let rename = |arg: &'static str| {
+        move |e: InputError| {
+            let argument = match e.argument.as_str() {
+                "cutoff_hz" => format!("{arg}_hz"),
+                "order" => format!("{arg}_order"),
+                _ => e.argument.clone(),
+            };
+            InputError::new(argument, e.message)
+        }
     };
-    let band = butter_sos(opts.band_order, &[opts.band_hz.0, opts.band_hz.1], rate_hz, BandType::Bandpass).map_err(rename("band"))?;
-    let low = butter_sos(opts.lowpass_order, &[opts.lowpass_hz], rate_hz, BandType::Lowpass).map_err(rename("lowpass"))?;
+    let band = butter_sos(opts.band_order, &[opts.band_hz.0, opts.band_hz.1], rate_hz, BandType::Bandpass)
+        .map_err(rename("band"))?;
+    let low =
+        butter_sos(opts.lowpass_order, &[opts.lowpass_hz], rate_hz, BandType::Lowpass).map_err(rename("lowpass"))?;
     let n = raw.len();
     let (t0, t1) = opts.baseline_window_s.unwrap_or((opts.start_s, opts.start_s + DEFAULT_BASELINE_S));
     if !(t0.is_finite() && t1.is_finite() && t0 < t1) {
@@ -830,16 +852,21 @@ pub fn process(raw: &[f64], rate_hz: f64, opts: &EmgOptions) -> Result<EmgStages
         if !(r.is_finite() && r > 2.0 * opts.lowpass_hz) {
             return Err(InputError::new(
                 "out_rate_hz",
-                format!("must be finite and > 2 * lowpass_hz = {} Hz (the envelope would alias), got {r}", 2.0 * opts.lowpass_hz),
+                format!(
+                    "must be finite and > 2 * lowpass_hz = {} Hz (the envelope would alias), got {r}",
+                    2.0 * opts.lowpass_hz
+                ),
             ));
         }
     }
     let time_s: Vec<f64> = (0..n).map(|i| opts.start_s + i as f64 / rate_hz).collect();
-    let bandpassed = sosfiltfilt(&band, raw).map_err(|e| InputError::new("raw", format!("band-pass: {}", e.message)))?;
+    let bandpassed =
+        sosfiltfilt(&band, raw).map_err(|e| InputError::new("raw", format!("band-pass: {}", e.message)))?;
     let rectified: Vec<f64> = bandpassed.iter().map(|v| v.abs()).collect();
     let baseline = rectified[first..end].iter().sum::<f64>() / (end - first) as f64;
     let baseline_subtracted: Vec<f64> = rectified.iter().map(|&v| (v - baseline).max(0.0)).collect();
-    let envelope = sosfiltfilt(&low, &baseline_subtracted).map_err(|e| InputError::new("raw", format!("low-pass: {}", e.message)))?;
+    let envelope = sosfiltfilt(&low, &baseline_subtracted)
+        .map_err(|e| InputError::new("raw", format!("low-pass: {}", e.message)))?;
     let envelope_peak = envelope.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let raw_peak = raw.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let silent = envelope_peak <= SILENT_RELATIVE * raw_peak;
@@ -874,12 +901,20 @@ pub fn process(raw: &[f64], rate_hz: f64, opts: &EmgOptions) -> Result<EmgStages
 
 /// Linear interpolation of the uniform series `v` (sample i at start_s + i/rate_hz) onto the
 /// clock t_k = k / out_rate_hz for every integer k with t_k inside the series' span.
-pub fn resample_linear(v: &[f64], start_s: f64, rate_hz: f64, out_rate_hz: f64) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+pub fn resample_linear(
+    v: &[f64],
+    start_s: f64,
+    rate_hz: f64,
+    out_rate_hz: f64,
+) -> Result<(Vec<f64>, Vec<f64>), InputError> {
     if !(out_rate_hz.is_finite() && out_rate_hz > 0.0) {
         return Err(InputError::new("out_rate_hz", format!("must be finite and > 0, got {out_rate_hz}")));
     }
     if !(rate_hz.is_finite() && rate_hz > 0.0 && start_s.is_finite()) {
-        return Err(InputError::new("rate_hz", format!("the series' rate and start must be finite (rate > 0), got {rate_hz}, {start_s}")));
+        return Err(InputError::new(
+            "rate_hz",
+            format!("the series' rate and start must be finite (rate > 0), got {rate_hz}, {start_s}"),
+        ));
     }
     check_finite("v", v)?;
     let n = v.len();
@@ -887,7 +922,10 @@ pub fn resample_linear(v: &[f64], start_s: f64, rate_hz: f64, out_rate_hz: f64) 
     let k0 = (start_s * out_rate_hz - 1e-9).ceil();
     let k1 = (t_end * out_rate_hz + 1e-9).floor();
     if k1 < k0 {
-        return Err(InputError::new("out_rate_hz", format!("the record ({start_s} to {t_end} s) holds no sample of the {out_rate_hz} Hz clock")));
+        return Err(InputError::new(
+            "out_rate_hz",
+            format!("the record ({start_s} to {t_end} s) holds no sample of the {out_rate_hz} Hz clock"),
+        ));
     }
     let count = (k1 - k0) as usize + 1;
     let mut t = Vec::with_capacity(count);

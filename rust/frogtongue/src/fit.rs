@@ -25,9 +25,9 @@ use crate::actuation::{ExcitationSource, OpenLoop};
 use crate::error::InputError;
 use crate::metrics::{r2, rmse, std_finite};
 use crate::model::Model;
+use crate::observables::Trajectory;
 use crate::params::PulseParams;
 use crate::sim::{simulate, SimOptions};
-use crate::observables::Trajectory;
 
 /// The compared series, in the paper's order.
 pub const SERIES: [&str; 5] = ["gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y"];
@@ -71,7 +71,10 @@ pub struct FitProblem {
 impl FitProblem {
     pub fn new(model: Model, excitation: Vec<ExcitationSource>, observed: Observed) -> Result<Self, InputError> {
         if excitation.len() != model.n_muscles() {
-            return Err(InputError::new("excitation", format!("expected {} muscles, got {}", model.n_muscles(), excitation.len())));
+            return Err(InputError::new(
+                "excitation",
+                format!("expected {} muscles, got {}", model.n_muscles(), excitation.len()),
+            ));
         }
         let n = observed.time_s.len();
         if n < 3 {
@@ -82,7 +85,10 @@ impl FitProblem {
         }
         for (k, s) in observed.series.iter().enumerate() {
             if s.len() != n {
-                return Err(InputError::new(format!("observed.{}", SERIES[k]), format!("has {} values, time has {n}", s.len())));
+                return Err(InputError::new(
+                    format!("observed.{}", SERIES[k]),
+                    format!("has {} values, time has {n}", s.len()),
+                ));
             }
         }
         let observed_std = std::array::from_fn(|k| std_finite(&observed.series[k]));
@@ -108,7 +114,12 @@ impl FitProblem {
         let mut ol = OpenLoop::silent(m);
         let (t_o, on_o, t_c, on_c) = (x[0], x[1], x[2], x[3]);
         ol.set_pulses(&[
-            PulseParams { onset_s: on_o, torque_n_m: -t_o, duration_s: Some((on_c - on_o).max(0.0)), until_closed: false },
+            PulseParams {
+                onset_s: on_o,
+                torque_n_m: -t_o,
+                duration_s: Some((on_c - on_o).max(0.0)),
+                until_closed: false,
+            },
             PulseParams { onset_s: on_c, torque_n_m: t_c, duration_s: self.closing_duration_s, until_closed: false },
         ]);
         ol.excitation = self.excitation.clone();
@@ -209,11 +220,17 @@ pub fn fit_de(
 ) -> Result<FitOutcome, InputError> {
     let d = problem.n_params();
     if lower.len() != d || upper.len() != d {
-        return Err(InputError::new("bounds", format!("expected {d} lower and upper bounds, got {} and {}", lower.len(), upper.len())));
+        return Err(InputError::new(
+            "bounds",
+            format!("expected {d} lower and upper bounds, got {} and {}", lower.len(), upper.len()),
+        ));
     }
     for i in 0..d {
         if !(lower[i].is_finite() && upper[i].is_finite() && lower[i] <= upper[i]) {
-            return Err(InputError::new(format!("bounds[{i}]"), format!("need finite lower <= upper, got [{}, {}]", lower[i], upper[i])));
+            return Err(InputError::new(
+                format!("bounds[{i}]"),
+                format!("need finite lower <= upper, got [{}, {}]", lower[i], upper[i]),
+            ));
         }
     }
     if opts.population < 4 {
@@ -224,14 +241,12 @@ pub fn fit_de(
     }
     let np = opts.population;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let mut pop: Vec<Vec<f64>> = (0..np)
-        .map(|_| (0..d).map(|i| lower[i] + rng.random::<f64>() * (upper[i] - lower[i])).collect())
-        .collect();
+    let mut pop: Vec<Vec<f64>> =
+        (0..np).map(|_| (0..d).map(|i| lower[i] + rng.random::<f64>() * (upper[i] - lower[i])).collect()).collect();
     let mut evals: Vec<Evaluation> = pop.par_iter().map(|x| problem.evaluate(x)).collect();
     let mut n_evals = np;
-    let best_of = |evals: &[Evaluation]| {
-        (0..evals.len()).fold(0, |b, i| if evals[i].score > evals[b].score { i } else { b })
-    };
+    let best_of =
+        |evals: &[Evaluation]| (0..evals.len()).fold(0, |b, i| if evals[i].score > evals[b].score { i } else { b });
     let mut history = vec![evals[best_of(&evals)].score];
     for generation in 1..=opts.generations {
         if !progress(generation - 1, history[history.len() - 1]) {

@@ -159,7 +159,8 @@ impl Dopri5 {
         model.load_inputs(t_last, inputs, s);
         model.derivative_loaded(&self.tmp, s, &mut self.k6);
         for i in 0..len {
-            y_new[i] = y[i] + h * (A71 * f0[i] + A73 * self.k3[i] + A74 * self.k4[i] + A75 * self.k5[i] + A76 * self.k6[i]);
+            y_new[i] =
+                y[i] + h * (A71 * f0[i] + A73 * self.k3[i] + A74 * self.k4[i] + A75 * self.k5[i] + A76 * self.k6[i]);
         }
         model.derivative_loaded(y_new, s, f_new);
         let mut err2 = 0.0;

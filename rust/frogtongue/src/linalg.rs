@@ -12,10 +12,7 @@
 /// its scalar form gives the same bits. What packing buys is latency and throughput: the divider
 /// and square-root unit take two operands for the price of one.
 #[derive(Clone, Copy, Debug)]
-pub struct F2(
-    #[cfg(target_arch = "x86_64")] core::arch::x86_64::__m128d,
-    #[cfg(not(target_arch = "x86_64"))] [f64; 2],
-);
+pub struct F2(#[cfg(target_arch = "x86_64")] core::arch::x86_64::__m128d, #[cfg(not(target_arch = "x86_64"))] [f64; 2]);
 
 #[cfg(target_arch = "x86_64")]
 mod f2_impl {

@@ -339,7 +339,13 @@ impl Muscle {
 
     /// Length of the straight span a→b; adds `share · ∂|b − a|/∂q` to `dl_dq`.
     #[inline(always)]
-    fn add_span(k: &Kinematics, a: (usize, Vector2<f64>), b: (usize, Vector2<f64>), share: f64, dl_dq: &mut [f64]) -> f64 {
+    fn add_span(
+        k: &Kinematics,
+        a: (usize, Vector2<f64>),
+        b: (usize, Vector2<f64>),
+        share: f64,
+        dl_dq: &mut [f64],
+    ) -> f64 {
         let d = b.1 - a.1;
         let len = d.norm();
         if len > 1e-12 {
@@ -408,7 +414,7 @@ mod tests {
         // Lengthening plateau approaches B + (B-1)A/C.
         let plateau = 1.8 + 0.8 * 0.25 / 7.56;
         assert!((force_velocity(&FV, -1e6) - plateau).abs() < 1e-4);
-        
+
         let s_short = (force_velocity(&FV, 1e-6) - 1.0) / 1e-6;
         let s_len = (1.0 - force_velocity(&FV, -1e-6)) / 1e-6;
         // (B - 1)(1 + C/A) / (1 + 1/A) = 0.8 * 31.24 / 5 = 5.0 (Katz 1939 measured ~6x).
@@ -492,11 +498,8 @@ mod tests {
         let l = m.path(&k, &mut g);
         let origin = k.point(0, m.origin.local_m);
         let tip = k.joint_m[1];
-        let straight: f64 = m
-            .heads
-            .iter()
-            .map(|h| h.share * (k.point(h.insertion.body, h.insertion.local_m) - origin).norm())
-            .sum();
+        let straight: f64 =
+            m.heads.iter().map(|h| h.share * (k.point(h.insertion.body, h.insertion.local_m) - origin).norm()).sum();
         let wrapped: f64 = m
             .heads
             .iter()
@@ -530,7 +533,11 @@ mod tests {
                     w.heads = (0..n_heads)
                         .map(|h| Head {
                             share: 1.0 / n_heads as f64,
-                            insertion: PathPoint { body: (h + 1 + i) % 5, local_m: Vector2::new(0.001 * h as f64, 0.0005), wrap: None },
+                            insertion: PathPoint {
+                                body: (h + 1 + i) % 5,
+                                local_m: Vector2::new(0.001 * h as f64, 0.0005),
+                                wrap: None,
+                            },
                         })
                         .collect();
                     w.origin.body = (i + n_heads) % 5;
@@ -551,7 +558,12 @@ mod tests {
             let l_ref = m.path_reference(4, &k, &mut g_ref);
             assert_eq!(l_fast.to_bits(), l_ref.to_bits(), "length, muscle {} q={q:?}", trial % muscles.len());
             for r in 0..4 {
-                assert_eq!(g_fast[r].to_bits(), g_ref[r].to_bits(), "dL/dq_{r}, muscle {} q={q:?}", trial % muscles.len());
+                assert_eq!(
+                    g_fast[r].to_bits(),
+                    g_ref[r].to_bits(),
+                    "dL/dq_{r}, muscle {} q={q:?}",
+                    trial % muscles.len()
+                );
             }
             if m.name == "hg" && m.via == base[1].via && (l_ref - m.path_reference_straight(&k)).abs() > 1e-12 {
                 wrapped += 1;

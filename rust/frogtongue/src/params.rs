@@ -426,10 +426,8 @@ impl PlantParams {
     /// Parse and validate JSON text (the dict round trip from Python goes through JSON).
     pub fn from_json_str(text: &str) -> Result<Self, ParameterError> {
         let mut de = serde_json::Deserializer::from_str(text);
-        let params: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| ParameterError::Syntax {
-            field: e.path().to_string(),
-            message: e.inner().to_string(),
-        })?;
+        let params: Self = serde_path_to_error::deserialize(&mut de)
+            .map_err(|e| ParameterError::Syntax { field: e.path().to_string(), message: e.inner().to_string() })?;
         params.validate()?;
         Ok(params)
     }
@@ -560,7 +558,10 @@ impl PlantParams {
         for (i, m) in self.muscles.iter().enumerate() {
             let f = |x: &str| format!("muscle[{i}].{x}");
             if m.name.is_empty() || muscle_names.contains(&m.name.as_str()) {
-                return Err(ParameterError::invalid(f("name"), format!("must be non-empty and unique, got {:?}", m.name)));
+                return Err(ParameterError::invalid(
+                    f("name"),
+                    format!("must be non-empty and unique, got {:?}", m.name),
+                ));
             }
             muscle_names.push(&m.name);
             positive(&f("pcsa_m2"), m.pcsa_m2)?;
@@ -792,7 +793,10 @@ fn positive(field: &str, v: f64) -> Result<(), ParameterError> {
 }
 
 fn in_range(field: &str, v: f64, lo: f64, hi: f64, bound: &str, open_hi: bool) -> Result<(), ParameterError> {
-    let ok = !v.is_nan() && v >= lo && if open_hi { v < hi } else { v <= hi } && (v.is_finite() || hi.is_infinite() && v < hi);
+    let ok = !v.is_nan()
+        && v >= lo
+        && if open_hi { v < hi } else { v <= hi }
+        && (v.is_finite() || hi.is_infinite() && v < hi);
     if ok {
         Ok(())
     } else {

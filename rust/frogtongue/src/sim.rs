@@ -75,7 +75,10 @@ impl SimOptions {
             Integrator::Rk4 { dt_s } => {
                 pos("dt_s", dt_s)?;
                 if dt_s > self.duration_s {
-                    return Err(InputError::new("dt_s", format!("{dt_s} s exceeds the duration {} s", self.duration_s)));
+                    return Err(InputError::new(
+                        "dt_s",
+                        format!("{dt_s} s exceeds the duration {} s", self.duration_s),
+                    ));
                 }
             }
             Integrator::Dopri5 { rtol, atol, initial_step_s, max_step_s, min_step_s } => {
@@ -116,7 +119,12 @@ pub fn check_state(model: &Model, t: f64, y: &[f64], max_speed_rad_s: f64) -> Re
 }
 
 /// Integrate from `y0` and record the observables. `inputs` is reset-free: pass fresh inputs.
-pub fn simulate<I: Inputs + ?Sized>(model: &Model, inputs: &mut I, y0: &[f64], opts: &SimOptions) -> Result<Trajectory, SimulationError> {
+pub fn simulate<I: Inputs + ?Sized>(
+    model: &Model,
+    inputs: &mut I,
+    y0: &[f64],
+    opts: &SimOptions,
+) -> Result<Trajectory, SimulationError> {
     opts.validate()?;
     model.check_state("initial_state", y0)?;
     let len = model.state_len();
@@ -138,7 +146,8 @@ pub fn simulate<I: Inputs + ?Sized>(model: &Model, inputs: &mut I, y0: &[f64], o
         Integrator::Rk4 { dt_s } => {
             let mut rk = Rk4::new(len);
             let ratio = opts.duration_s / dt_s;
-            let n_steps = if (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0) { ratio.round() } else { ratio.ceil() } as u64;
+            let n_steps =
+                if (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0) { ratio.round() } else { ratio.ceil() } as u64;
             let mut t = t0;
             for k in 0..n_steps {
                 let t_next = if k + 1 == n_steps { t_end } else { t0 + (k + 1) as f64 * dt_s };

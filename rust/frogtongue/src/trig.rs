@@ -112,7 +112,11 @@ fn quadrant_masks(t: F2) -> (F2, F2, F2) {
         let odd = _mm_sub_epi64(_mm_setzero_si128(), _mm_and_si128(q, one));
         let neg_a = _mm_slli_epi64::<62>(_mm_and_si128(q, two));
         let neg_b = _mm_slli_epi64::<62>(_mm_and_si128(_mm_add_epi64(q, one), two));
-        (F2::from_raw(_mm_castsi128_pd(odd)), F2::from_raw(_mm_castsi128_pd(neg_a)), F2::from_raw(_mm_castsi128_pd(neg_b)))
+        (
+            F2::from_raw(_mm_castsi128_pd(odd)),
+            F2::from_raw(_mm_castsi128_pd(neg_a)),
+            F2::from_raw(_mm_castsi128_pd(neg_b)),
+        )
     }
 }
 
