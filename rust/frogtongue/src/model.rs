@@ -4,11 +4,15 @@
 //! angles (rad), their rates (rad/s), muscle activations. The model is immutable; every
 //! evaluation writes into a preallocated [`Scratch`].
 
+use nalgebra::Vector2;
+
 use crate::actuation::Inputs;
 use crate::chain::{with_const_n, Chain, Kinematics};
 use crate::contact::Limit;
 use crate::error::{InputError, ParameterError};
+use crate::hyoid::Hyoid;
 use crate::linalg::{cholesky_solve_in_place, ldlt_factor_n, ldlt_solve_n};
+use crate::mouth::{ContactScratch, Mouth};
 use crate::muscle::{activation_rate, Muscle, MuscleOutput};
 use crate::params::PlantParams;
 
@@ -18,6 +22,10 @@ pub struct Model {
     pub chain: Chain,
     pub muscles: Vec<Muscle>,
     pub limits: Vec<Limit>,
+    /// The buccal cavity and its contacts (None: the 2001 model's open head).
+    pub mouth: Option<Mouth>,
+    /// The moving hyoid (None: a fixed hyoglossus origin).
+    pub hyoid: Option<Hyoid>,
 }
 
 /// Work buffers for one derivative evaluation (allocated once per model size). After
@@ -32,6 +40,11 @@ pub struct Scratch {
     pub muscle: Vec<MuscleOutput>,
     pub limit_torque: Vec<f64>,
     pub jaw_torque_n_m: f64,
+    /// Contacts of the last evaluation (empty without a mouth).
+    pub contact: ContactScratch,
+    /// The hyoid's offset and velocity at the loaded time (zero without a hyoid).
+    pub hyoid_offset_m: Vector2<f64>,
+    pub hyoid_velocity_m_s: Vector2<f64>,
 }
 
 /// Which force groups act (all on for the plant; the bare chain for verification).
@@ -39,11 +52,12 @@ pub struct Scratch {
 pub struct Forces {
     pub muscles: bool,
     pub limits: bool,
+    pub contacts: bool,
 }
 
 impl Forces {
-    pub const ALL: Forces = Forces { muscles: true, limits: true };
-    pub const BARE: Forces = Forces { muscles: false, limits: false };
+    pub const ALL: Forces = Forces { muscles: true, limits: true, contacts: true };
+    pub const BARE: Forces = Forces { muscles: false, limits: false, contacts: false };
 }
 
 impl Model {
@@ -52,7 +66,9 @@ impl Model {
         let chain = Chain::from_params(&params);
         let muscles = params.muscles.iter().map(|m| Muscle::from_params(m, &params)).collect();
         let limits = params.limits.iter().map(|l| Limit::from_params(l, &params)).collect();
-        Ok(Self { params, chain, muscles, limits })
+        let mouth = Mouth::from_params(&params);
+        let hyoid = params.hyoid.as_ref().map(|h| Hyoid::from_params(h, &params));
+        Ok(Self { params, chain, muscles, limits, mouth, hyoid })
     }
 
     pub fn preset(name: &str) -> Result<Self, ParameterError> {
@@ -83,6 +99,9 @@ impl Model {
             muscle: vec![MuscleOutput::default(); m],
             limit_torque: vec![0.0; n],
             jaw_torque_n_m: 0.0,
+            contact: self.mouth.as_ref().map(|m| m.scratch(n)).unwrap_or_default(),
+            hyoid_offset_m: Vector2::zeros(),
+            hyoid_velocity_m_s: Vector2::zeros(),
         }
     }
 
@@ -131,10 +150,18 @@ impl Model {
     #[inline(always)]
     fn apply_muscles_n(&self, n: usize, u: &[f64], act: &[f64], s: &mut Scratch) {
         let u = &u[..n];
+        let hyoid_muscle = self.hyoid.as_ref().map(|h| h.muscle);
         for (j, m) in self.muscles.iter().enumerate() {
             let g = &mut s.dl_dq[j * n..(j + 1) * n];
-            let length = m.path_n(n, &s.kin, g);
-            let velocity: f64 = g.iter().zip(u).map(|(a, b)| a * b).sum();
+            let (length, velocity) = if hyoid_muscle == Some(j) {
+                let mut dir = Vector2::zeros();
+                let length = m.path_shifted_n(n, &s.kin, s.hyoid_offset_m, g, &mut dir);
+                let velocity: f64 = g.iter().zip(u).map(|(a, b)| a * b).sum();
+                (length, velocity - dir.dot(&s.hyoid_velocity_m_s))
+            } else {
+                let length = m.path_n(n, &s.kin, g);
+                (length, g.iter().zip(u).map(|(a, b)| a * b).sum())
+            };
             let mut out = m.force(act[j], length, velocity);
             out.excitation = s.muscle[j].excitation;
             for (qr, gr) in s.gen_force[..n].iter_mut().zip(g.iter()) {
@@ -152,6 +179,9 @@ impl Model {
         s.jaw_torque_n_m = inputs.jaw_torque_n_m(t);
         for (j, out) in s.muscle.iter_mut().enumerate() {
             out.excitation = inputs.excitation(t, j);
+        }
+        if let Some(h) = &self.hyoid {
+            (s.hyoid_offset_m, s.hyoid_velocity_m_s) = h.offset(t);
         }
     }
 
@@ -182,6 +212,11 @@ impl Model {
         }
         if which.muscles {
             self.apply_muscles_n(n, u, act, s);
+        }
+        if which.contacts {
+            if let Some(mouth) = &self.mouth {
+                mouth.apply(&s.kin, u, &mut s.contact, &mut s.gen_force[..n]);
+            }
         }
         self.chain.add_bias_and_gravity_n(n, &mut s.kin, &mut s.gen_force);
     }
@@ -261,7 +296,7 @@ mod tests {
         let mut s = model.scratch();
         let y = [-0.5, 1.0, 0.3, -0.2, -3.0, 20.0, 4.0, -2.0, 0.7, 0.4];
         let inputs = HeldInputs { jaw_torque_n_m: 0.0, excitation: vec![0.7, 0.4] };
-        model.forces(0.0, &y, &inputs, &mut s, Forces { muscles: true, limits: false });
+        model.forces(0.0, &y, &inputs, &mut s, Forces { muscles: true, limits: false, contacts: false });
         let with = s.gen_force.clone();
         let forces: Vec<f64> = s.muscle.iter().map(|m| m.force_n).collect();
         let grads = s.dl_dq.clone();

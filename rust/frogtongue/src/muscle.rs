@@ -203,15 +203,44 @@ impl Muscle {
     /// [`Muscle::path_fixed`], the others [`Muscle::path_reference`]; both give the same bits.
     #[inline(always)]
     pub(crate) fn path_n(&self, n: usize, k: &Kinematics, dl_dq: &mut [f64]) -> f64 {
+        let mut unused = Vector2::zeros();
+        self.path_any::<false>(n, k, Vector2::zeros(), dl_dq, &mut unused)
+    }
+
+    /// [`Muscle::path_n`] with the origin displaced by `shift` (the hyoid). Also returns, in
+    /// `origin_dir`, `Σ_h share_h·e_h` over the heads' first spans (unit vectors away from the
+    /// origin), so that `∂L_M/∂origin = −origin_dir`: a moving origin lengthens the muscle at
+    /// `−origin_dir·v_origin`.
+    #[inline(always)]
+    pub(crate) fn path_shifted_n(
+        &self,
+        n: usize,
+        k: &Kinematics,
+        shift: Vector2<f64>,
+        dl_dq: &mut [f64],
+        origin_dir: &mut Vector2<f64>,
+    ) -> f64 {
+        self.path_any::<true>(n, k, shift, dl_dq, origin_dir)
+    }
+
+    #[inline(always)]
+    fn path_any<const SHIFT: bool>(
+        &self,
+        n: usize,
+        k: &Kinematics,
+        shift: Vector2<f64>,
+        dl_dq: &mut [f64],
+        origin_dir: &mut Vector2<f64>,
+    ) -> f64 {
         if self.via.len() > 1 {
-            return self.path_reference(n, k, dl_dq);
+            return self.path_reference_any::<SHIFT>(n, k, shift, dl_dq, origin_dir);
         }
         match self.heads.len() {
-            1 => self.path_fixed::<1>(n, k, dl_dq),
-            2 => self.path_fixed::<2>(n, k, dl_dq),
-            3 => self.path_fixed::<3>(n, k, dl_dq),
-            4 => self.path_fixed::<4>(n, k, dl_dq),
-            _ => self.path_reference(n, k, dl_dq),
+            1 => self.path_fixed::<1, SHIFT>(n, k, shift, dl_dq, origin_dir),
+            2 => self.path_fixed::<2, SHIFT>(n, k, shift, dl_dq, origin_dir),
+            3 => self.path_fixed::<3, SHIFT>(n, k, shift, dl_dq, origin_dir),
+            4 => self.path_fixed::<4, SHIFT>(n, k, shift, dl_dq, origin_dir),
+            _ => self.path_reference_any::<SHIFT>(n, k, shift, dl_dq, origin_dir),
         }
     }
 
@@ -224,12 +253,22 @@ impl Muscle {
     /// reference's order, head by head and span by span, so every result is bit-identical to
     /// [`Muscle::path_reference`].
     #[inline(always)]
-    fn path_fixed<const NH: usize>(&self, n: usize, k: &Kinematics, dl_dq: &mut [f64]) -> f64 {
+    fn path_fixed<const NH: usize, const SHIFT: bool>(
+        &self,
+        n: usize,
+        k: &Kinematics,
+        shift: Vector2<f64>,
+        dl_dq: &mut [f64],
+        origin_dir: &mut Vector2<f64>,
+    ) -> f64 {
         let dl_dq = &mut dl_dq[..n];
         let joint = &k.joint_m[..n];
         dl_dq.fill(0.0);
         let heads: &[Head; NH] = self.heads[..NH].try_into().expect("NH heads");
-        let (ob, op) = (self.origin.body, k.point(self.origin.body, self.origin.local_m));
+        let (ob, mut op) = (self.origin.body, k.point(self.origin.body, self.origin.local_m));
+        if SHIFT {
+            op += shift;
+        }
         let via = self.via.first();
         let (vb, vp) = via.map_or((ob, op), |v| (v.body, k.point(v.body, v.local_m)));
         // Each head's insertion, and whether the via (if any) is in its path; heads that skip the
@@ -283,6 +322,12 @@ impl Muscle {
             }
         }
         let mut length = 0.0;
+        if SHIFT {
+            *origin_dir = Vector2::zeros();
+            for h in 0..NH {
+                *origin_dir += if active[h] { e_a } else { e[h] } * heads[h].share;
+            }
+        }
         for h in 0..NH {
             let share = heads[h].share;
             let mut head_len = 0.0;
@@ -299,11 +344,28 @@ impl Muscle {
 
     /// The path as defined: head by head, each span computed where it is met. The reference
     /// for [`Muscle::path_n`] (and its fallback for very large muscles).
+    #[cfg(test)]
     pub(crate) fn path_reference(&self, n: usize, k: &Kinematics, dl_dq: &mut [f64]) -> f64 {
+        let mut unused = Vector2::zeros();
+        self.path_reference_any::<false>(n, k, Vector2::zeros(), dl_dq, &mut unused)
+    }
+
+    fn path_reference_any<const SHIFT: bool>(
+        &self,
+        n: usize,
+        k: &Kinematics,
+        shift: Vector2<f64>,
+        dl_dq: &mut [f64],
+        origin_dir: &mut Vector2<f64>,
+    ) -> f64 {
         let dl_dq = &mut dl_dq[..n];
         dl_dq.fill(0.0);
         let mut length = 0.0;
-        let origin = (self.origin.body, k.point(self.origin.body, self.origin.local_m));
+        let mut origin = (self.origin.body, k.point(self.origin.body, self.origin.local_m));
+        if SHIFT {
+            origin.1 += shift;
+            *origin_dir = Vector2::zeros();
+        }
         for head in &self.heads {
             let ins = (head.insertion.body, k.point(head.insertion.body, head.insertion.local_m));
             let mut prev = origin;
@@ -321,8 +383,14 @@ impl Muscle {
                         continue;
                     }
                 }
+                if SHIFT && prev == origin {
+                    *origin_dir += (here.1 - origin.1).normalize() * head.share;
+                }
                 head_len += Self::add_span(k, prev, here, head.share, dl_dq);
                 prev = here;
+            }
+            if SHIFT && prev == origin {
+                *origin_dir += (ins.1 - origin.1).normalize() * head.share;
             }
             head_len += Self::add_span(k, prev, ins, head.share, dl_dq);
             length += head.share * head_len;

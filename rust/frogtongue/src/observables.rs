@@ -49,6 +49,18 @@ pub struct Trajectory {
     pub angular_momentum_jaw_joint_kg_m2_s: Vec<f64>,
     /// Angular momentum of the tongue about the (moving) symphysis.
     pub angular_momentum_tongue_symphysis_kg_m2_s: Vec<f64>,
+    /// Number of bones of the mouth (0 for the 2001 model).
+    pub n_bones: usize,
+    /// Per bone, the summed normal force of its contacts with the tongue (N), [N, b].
+    pub contact_force_n: Vec<f64>,
+    /// Per bone, the deepest penetration of a tongue capsule into it (m), [N, b].
+    pub contact_depth_m: Vec<f64>,
+    /// The contacts' generalized force on each joint coordinate (N·m), [N, n].
+    pub contact_generalized_force_n_m: Vec<f64>,
+    /// Elastic energy stored in the contacts.
+    pub contact_energy_j: Vec<f64>,
+    /// The hyoid's offset of the hyoglossus origin (m), [N, 2] (zero without a hyoid).
+    pub hyoid_offset_m: Vec<f64>,
 }
 
 impl Trajectory {
@@ -85,6 +97,12 @@ impl Trajectory {
             limit_energy_j: v(1),
             angular_momentum_jaw_joint_kg_m2_s: v(1),
             angular_momentum_tongue_symphysis_kg_m2_s: v(1),
+            n_bones: model.mouth.as_ref().map_or(0, |m| m.bones.len()),
+            contact_force_n: v(model.mouth.as_ref().map_or(0, |m| m.bones.len())),
+            contact_depth_m: v(model.mouth.as_ref().map_or(0, |m| m.bones.len())),
+            contact_generalized_force_n_m: v(n),
+            contact_energy_j: v(1),
+            hyoid_offset_m: v(2),
         }
     }
 
@@ -139,6 +157,19 @@ impl Trajectory {
         self.limit_energy_j.push(model.limits.iter().map(|l| l.elastic_energy_j(y[l.joint])).sum());
         self.angular_momentum_jaw_joint_kg_m2_s.push(model.chain.angular_momentum_about_jaw_joint(k));
         self.angular_momentum_tongue_symphysis_kg_m2_s.push(model.chain.angular_momentum_tongue_about_symphysis(k));
+        match &model.mouth {
+            Some(mouth) => {
+                self.contact_force_n.extend_from_slice(&s.contact.bone_force_n);
+                self.contact_depth_m.extend_from_slice(&s.contact.bone_depth_m);
+                self.contact_generalized_force_n_m.extend_from_slice(&s.contact.generalized_force_n_m[..n]);
+                self.contact_energy_j.push(mouth.elastic_energy_j(&s.contact));
+            }
+            None => {
+                self.contact_generalized_force_n_m.extend(std::iter::repeat_n(0.0, n));
+                self.contact_energy_j.push(0.0);
+            }
+        }
+        self.hyoid_offset_m.extend_from_slice(&[s.hyoid_offset_m.x, s.hyoid_offset_m.y]);
     }
 
     /// Every series with its name and per-sample shape (empty for scalars).
@@ -172,6 +203,11 @@ impl Trajectory {
             ("limit_energy_j", vec![], &self.limit_energy_j),
             ("angular_momentum_jaw_joint_kg_m2_s", vec![], &self.angular_momentum_jaw_joint_kg_m2_s),
             ("angular_momentum_tongue_symphysis_kg_m2_s", vec![], &self.angular_momentum_tongue_symphysis_kg_m2_s),
+            ("contact_force_n", vec![self.n_bones], &self.contact_force_n),
+            ("contact_depth_m", vec![self.n_bones], &self.contact_depth_m),
+            ("contact_generalized_force_n_m", vec![n], &self.contact_generalized_force_n_m),
+            ("contact_energy_j", vec![], &self.contact_energy_j),
+            ("hyoid_offset_m", vec![2], &self.hyoid_offset_m),
         ]
     }
 

@@ -31,6 +31,17 @@ pub struct PlantParams {
     pub muscles: Vec<MuscleParams>,
     #[serde(rename = "limit", default)]
     pub limits: Vec<LimitParams>,
+    /// The buccal cavity: bone outlines the tongue's capsules cannot enter (none: no mouth, the
+    /// 2001 model). See [`BoneParams`].
+    #[serde(rename = "bone", default, skip_serializing_if = "Vec::is_empty")]
+    pub bones: Vec<BoneParams>,
+    /// The contact law between tongue capsules and bone; required when there are bones.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactParams>,
+    /// The hyobranchium: a schedule that moves a muscle's origin (the hyoglossus) in the head
+    /// frame. None: the origin is fixed, as in the 2001 model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hyoid: Option<HyoidParams>,
     pub initial: InitialParams,
     #[serde(default)]
     pub strike: StrikeParams,
@@ -77,6 +88,10 @@ pub struct SegmentParams {
     pub inertia_kg_m2: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shape: Option<Shape>,
+    /// Radius of the segment's contact capsule (default: the cylinder's radius for a cylinder,
+    /// none otherwise; a segment without a radius takes part in no contact).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capsule_radius_m: Option<f64>,
 }
 
 /// Shapes whose moment of inertia about the centre of mass is computed from mass and length.
@@ -102,6 +117,15 @@ impl Shape {
 }
 
 impl SegmentParams {
+    /// Radius of the segment's contact capsule: `capsule_radius_m`, else a cylinder's radius.
+    pub fn capsule_radius(&self) -> Option<f64> {
+        match (self.capsule_radius_m, self.shape) {
+            (Some(r), _) => Some(r),
+            (None, Some(Shape::Cylinder { radius_m })) => Some(radius_m),
+            _ => None,
+        }
+    }
+
     /// The moment of inertia about the centre of mass, from `inertia_kg_m2` or `shape`.
     pub fn inertia_about_com_kg_m2(&self) -> f64 {
         match (self.inertia_kg_m2, self.shape) {
@@ -272,6 +296,60 @@ fn default_ramp() -> f64 {
     1e-3
 }
 
+/// A bone of the buccal cavity: a closed, simple polygon fixed in `body` (`"ground"` for the
+/// palate and skull, the jaw segment for the lower jaw and buccal floor), in that body's frame.
+/// Vertices may be listed in either orientation; the region inside is bone. Tongue capsules are
+/// pushed out of it by the [`ContactParams`] law; a capsule is never tested against the bone its
+/// own segment is hinged to (the tongue's attachment at the symphysis).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoneParams {
+    pub name: String,
+    pub body: String,
+    pub outline_m: Vec<[f64; 2]>,
+}
+
+/// Smooth dissipative contact between a tongue capsule and bone [proposed]: Hunt & Crossley
+/// (1975), normal force `F_n = k·δⁿ·(1 + 3/2·c·δ̇)` (never pulling) for penetration δ, with
+/// `k = force_at_reference_depth_n / reference_depth_mⁿ`, and regularized Coulomb friction
+/// `F_t = −μ·F_n·v_t/√(v_t² + v_s²)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactParams {
+    /// The normal force at penetration `reference_depth_m` (sets k with the exponent).
+    pub force_at_reference_depth_n: f64,
+    pub reference_depth_m: f64,
+    /// n in k·δⁿ: 1 (linear) to 3; 1.5 is Hertz's sphere-on-plane.
+    pub exponent: f64,
+    /// Hunt–Crossley c (s/m): the restitution loss per unit impact speed.
+    pub damping_s_per_m: f64,
+    /// Coulomb μ on wet mucosa.
+    pub friction_coefficient: f64,
+    /// v_s: slip speed over which friction ramps up to μ·F_n (keeps it smooth at v_t = 0).
+    pub friction_velocity_m_s: f64,
+}
+
+/// One keyframe of the hyoid schedule: the muscle origin's offset from its rest point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HyoidKeyframe {
+    pub time_s: f64,
+    /// Offset in the head frame (+x anterior = protraction, −x = retraction).
+    pub offset_m: [f64; 2],
+}
+
+/// The hyobranchium moving a muscle's origin on a schedule (protraction, then retraction by
+/// the sternohyoideus; Gans & Gorniak 1982). The offset is held at the first keyframe before it
+/// and at the last after it, and eased between keyframes by the smoothstep 3s² − 2s³ (continuous
+/// velocity, zero at every keyframe).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HyoidParams {
+    /// The muscle whose origin rides on the hyoid (its origin must be a `"ground"` point).
+    pub muscle: String,
+    pub keyframes: Vec<HyoidKeyframe>,
+}
+
 /// Initial state. Speeds default to 0, activations to each muscle's `a_min`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -384,12 +462,29 @@ impl StrikeParams {
 }
 
 /// Names of the shipped presets.
-pub const PRESET_NAMES: [&str; 4] = ["litoria-caerulea", "L-1", "L-2", "L-3"];
+///
+/// `litoria-caerulea` (the default, with a mouth and a moving hyoid) and its isometric scalings
+/// `L-1`..`L-3`; `mallett-2001` (the 2001 model: no mouth, fixed hyoid — bit for bit the plant
+/// that was the default before the mouth) and its scalings `mallett-2001-L-1`..`-L-3`.
+pub const PRESET_NAMES: [&str; 8] = [
+    "litoria-caerulea",
+    "L-1",
+    "L-2",
+    "L-3",
+    "mallett-2001",
+    "mallett-2001-L-1",
+    "mallett-2001-L-2",
+    "mallett-2001-L-3",
+];
 
 const PRESET_DEFAULT: &str = include_str!("../presets/litoria-caerulea.toml");
 const PRESET_L1: &str = include_str!("../presets/L-1.toml");
 const PRESET_L2: &str = include_str!("../presets/L-2.toml");
 const PRESET_L3: &str = include_str!("../presets/L-3.toml");
+const PRESET_MALLETT: &str = include_str!("../presets/mallett-2001.toml");
+const PRESET_MALLETT_L1: &str = include_str!("../presets/mallett-2001-L-1.toml");
+const PRESET_MALLETT_L2: &str = include_str!("../presets/mallett-2001-L-2.toml");
+const PRESET_MALLETT_L3: &str = include_str!("../presets/mallett-2001-L-3.toml");
 
 impl PlantParams {
     /// A shipped preset by name (see [`PRESET_NAMES`]).
@@ -399,6 +494,10 @@ impl PlantParams {
             "L-1" => PRESET_L1,
             "L-2" => PRESET_L2,
             "L-3" => PRESET_L3,
+            "mallett-2001" => PRESET_MALLETT,
+            "mallett-2001-L-1" => PRESET_MALLETT_L1,
+            "mallett-2001-L-2" => PRESET_MALLETT_L2,
+            "mallett-2001-L-3" => PRESET_MALLETT_L3,
             _ => {
                 return Err(ParameterError::UnknownPreset {
                     name: name.to_string(),
@@ -465,6 +564,20 @@ impl PlantParams {
     /// forces ∝ r² (PCSA), torques ∝ r³ (force × moment arm), with r = (m_new/m_old)^(1/3).
     /// Times, angles and normalized curve shapes are unchanged.
     pub fn scaled_to_body_mass(&self, body_mass_kg: f64, name: &str) -> Result<Self, ParameterError> {
+        self.scaled(body_mass_kg, name, false)
+    }
+
+    /// [`PlantParams::scaled_to_body_mass`] with dynamic similarity: geometrically similar
+    /// animals with the same muscle stress move on a time scale ∝ length (Hill 1950: torque ∝ r³
+    /// over inertia ∝ r⁵ gives angular accelerations ∝ r⁻²), so the strike's timing — pulse and
+    /// burst onsets and durations, hyoid keyframes, the start time — scales by r too, and joint
+    /// damping by r⁴ (torque × time). Activation time constants stay (muscle physiology). The
+    /// mouth plants' individuals L-1..L-3 are scaled this way, so one capture cycle fits every size.
+    pub fn scaled_dynamically_to_body_mass(&self, body_mass_kg: f64, name: &str) -> Result<Self, ParameterError> {
+        self.scaled(body_mass_kg, name, true)
+    }
+
+    fn scaled(&self, body_mass_kg: f64, name: &str, dynamic: bool) -> Result<Self, ParameterError> {
         let base = self.body_mass_kg.ok_or_else(|| {
             ParameterError::invalid("body_mass_kg", "needed to scale the parameter set to another body mass")
         })?;
@@ -499,6 +612,26 @@ impl PlantParams {
                 i.point_m = i.point_m.map(|x| x * r);
             }
         }
+        for s in &mut p.segments {
+            if let Some(r_c) = s.capsule_radius_m.as_mut() {
+                *r_c *= r;
+            }
+        }
+        for b in &mut p.bones {
+            for v in &mut b.outline_m {
+                *v = v.map(|x| x * r);
+            }
+        }
+        // Contact: forces scale like areas, depths like lengths (the same law at every size).
+        if let Some(c) = p.contact.as_mut() {
+            c.force_at_reference_depth_n *= r2;
+            c.reference_depth_m *= r;
+        }
+        if let Some(h) = p.hyoid.as_mut() {
+            for kf in &mut h.keyframes {
+                kf.offset_m = kf.offset_m.map(|x| x * r);
+            }
+        }
         // Limit stiffness is a torque per radian: it scales like the torques.
         for l in &mut p.limits {
             l.stiffness_n_m_per_rad *= r3;
@@ -510,6 +643,34 @@ impl PlantParams {
         }
         for pulse in &mut p.strike.pulses {
             pulse.torque_n_m *= r3;
+        }
+        if dynamic {
+            let t = r;
+            for l in &mut p.limits {
+                l.damping_n_m_s_per_rad *= t / r; // r⁵ above → r⁴ = torque·time per rad
+            }
+            p.strike.start_time_s *= t;
+            if let Some(j) = p.strike.jaw.as_mut() {
+                j.opening_onset_s *= t;
+                j.closing_onset_s *= t;
+                j.opening_duration_s = j.opening_duration_s.map(|d| d * t);
+                j.closing_duration_s = j.closing_duration_s.map(|d| d * t);
+            }
+            for pulse in &mut p.strike.pulses {
+                pulse.onset_s *= t;
+                pulse.duration_s = pulse.duration_s.map(|d| d * t);
+            }
+            for e in &mut p.strike.excitations {
+                for b in &mut e.bursts {
+                    b.onset_s *= t;
+                    b.offset_s *= t;
+                }
+            }
+            if let Some(h) = p.hyoid.as_mut() {
+                for kf in &mut h.keyframes {
+                    kf.time_s *= t;
+                }
+            }
         }
         p.validate()?;
         Ok(p)
@@ -661,6 +822,13 @@ impl PlantParams {
             in_range(&f("damping_n_m_s_per_rad"), l.damping_n_m_s_per_rad, 0.0, f64::INFINITY, ">= 0", false)?;
             positive(&f("damping_ramp_rad"), l.damping_ramp_rad)?;
         }
+        for (i, s) in self.segments.iter().enumerate() {
+            if let Some(r) = s.capsule_radius_m {
+                positive(&format!("segment[{i}].capsule_radius_m"), r)?;
+            }
+        }
+        self.validate_mouth()?;
+        self.validate_hyoid()?;
         if self.initial.q_rad.len() != n {
             return Err(ParameterError::invalid(
                 "initial.q_rad",
@@ -747,6 +915,88 @@ impl PlantParams {
         Ok(())
     }
 
+    fn validate_mouth(&self) -> Result<(), ParameterError> {
+        let mut names: Vec<&str> = Vec::new();
+        for (i, b) in self.bones.iter().enumerate() {
+            let f = |x: &str| format!("bone[{i}].{x}");
+            if b.name.is_empty() || names.contains(&b.name.as_str()) {
+                return Err(ParameterError::invalid(
+                    f("name"),
+                    format!("must be non-empty and unique, got {:?}", b.name),
+                ));
+            }
+            names.push(&b.name);
+            self.check_body(&f("body"), &b.body)?;
+            let pts = &b.outline_m;
+            if pts.len() < 3 {
+                return Err(ParameterError::invalid(
+                    f("outline_m"),
+                    format!("a closed outline needs at least 3 vertices, got {}", pts.len()),
+                ));
+            }
+            for (k, v) in pts.iter().enumerate() {
+                check_point(&f(&format!("outline_m[{k}]")), *v)?;
+            }
+            check_simple_polygon(&f("outline_m"), pts)?;
+        }
+        match (&self.contact, self.bones.is_empty()) {
+            (None, false) => {
+                return Err(ParameterError::invalid(
+                    "contact",
+                    "bones need a [contact] law (force, depth, exponent, ...)",
+                ))
+            }
+            (Some(c), _) => {
+                positive("contact.force_at_reference_depth_n", c.force_at_reference_depth_n)?;
+                positive("contact.reference_depth_m", c.reference_depth_m)?;
+                in_range("contact.exponent", c.exponent, 1.0, 3.0, "in [1, 3]", false)?;
+                in_range("contact.damping_s_per_m", c.damping_s_per_m, 0.0, f64::INFINITY, ">= 0 and finite", false)?;
+                finite("contact.damping_s_per_m", c.damping_s_per_m)?;
+                in_range("contact.friction_coefficient", c.friction_coefficient, 0.0, 10.0, "in [0, 10]", false)?;
+                positive("contact.friction_velocity_m_s", c.friction_velocity_m_s)?;
+            }
+            (None, true) => {}
+        }
+        Ok(())
+    }
+
+    fn validate_hyoid(&self) -> Result<(), ParameterError> {
+        let Some(h) = &self.hyoid else { return Ok(()) };
+        let Some(m) = self.muscle_index(&h.muscle) else {
+            return Err(ParameterError::invalid(
+                "hyoid.muscle",
+                format!("no muscle named {:?} (muscles: {})", h.muscle, self.muscle_names()),
+            ));
+        };
+        if self.muscles[m].origin.body != "ground" {
+            return Err(ParameterError::invalid(
+                "hyoid.muscle",
+                format!(
+                    "the hyoid moves a head-frame origin; muscle {:?} originates on {:?}, not \"ground\"",
+                    h.muscle, self.muscles[m].origin.body
+                ),
+            ));
+        }
+        if h.keyframes.is_empty() {
+            return Err(ParameterError::invalid("hyoid.keyframes", "at least one keyframe is required"));
+        }
+        for (k, kf) in h.keyframes.iter().enumerate() {
+            finite(&format!("hyoid.keyframes[{k}].time_s"), kf.time_s)?;
+            check_point(&format!("hyoid.keyframes[{k}].offset_m"), kf.offset_m)?;
+            for (j, v) in kf.offset_m.iter().enumerate() {
+                in_range(&format!("hyoid.keyframes[{k}].offset_m[{j}]"), *v, -0.1, 0.1, "in [-0.1, 0.1] m", false)?;
+            }
+            if k > 0 && kf.time_s <= h.keyframes[k - 1].time_s {
+                return Err(ParameterError::out_of_range(
+                    format!("hyoid.keyframes[{k}].time_s"),
+                    kf.time_s,
+                    format!("> keyframes[{}].time_s = {}", k - 1, h.keyframes[k - 1].time_s),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     fn check_body(&self, field: &str, name: &str) -> Result<(), ParameterError> {
         if self.body_index(name).is_none() {
             return Err(ParameterError::invalid(
@@ -804,6 +1054,77 @@ fn in_range(field: &str, v: f64, lo: f64, hi: f64, bound: &str, open_hi: bool) -
     }
 }
 
+/// A closed polygon must be simple: no zero-length edge, no two edges that cross or touch
+/// except adjacent ones at their shared vertex, and a non-zero area.
+fn check_simple_polygon(field: &str, pts: &[[f64; 2]]) -> Result<(), ParameterError> {
+    let n = pts.len();
+    let v = |i: usize| pts[i % n];
+    let sub = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
+    let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
+    let scale = pts.iter().flat_map(|p| p.iter()).fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    let eps = 1e-12 * scale;
+    for i in 0..n {
+        let e = sub(v(i + 1), v(i));
+        if e[0].hypot(e[1]) <= eps {
+            return Err(ParameterError::invalid(
+                format!("{field}[{}]", (i + 1) % n),
+                format!("repeats vertex {i}: every edge must have a length"),
+            ));
+        }
+    }
+    // Segment intersection with an orientation test (touching counts as crossing).
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        let o = cross(sub(b, a), sub(c, a));
+        if o.abs() <= eps * scale {
+            0.0
+        } else {
+            o.signum()
+        }
+    };
+    let on_seg = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        c[0] >= a[0].min(b[0]) - eps
+            && c[0] <= a[0].max(b[0]) + eps
+            && c[1] >= a[1].min(b[1]) - eps
+            && c[1] <= a[1].max(b[1]) + eps
+    };
+    let meet = |p1: [f64; 2], p2: [f64; 2], q1: [f64; 2], q2: [f64; 2]| {
+        let (o1, o2, o3, o4) = (orient(p1, p2, q1), orient(p1, p2, q2), orient(q1, q2, p1), orient(q1, q2, p2));
+        (o1 != o2 && o3 != o4)
+            || (o1 == 0.0 && on_seg(p1, p2, q1))
+            || (o2 == 0.0 && on_seg(p1, p2, q2))
+            || (o3 == 0.0 && on_seg(q1, q2, p1))
+            || (o4 == 0.0 && on_seg(q1, q2, p2))
+    };
+    for i in 0..n {
+        for j in i + 1..n {
+            let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+            let (a1, a2, b1, b2) = (v(i), v(i + 1), v(j), v(j + 1));
+            if adjacent {
+                // Adjacent edges share one vertex; they must not fold back onto each other.
+                let (shared, p, q) = if j == i + 1 { (a2, a1, b2) } else { (a1, a2, b1) };
+                let (d1, d2) = (sub(p, shared), sub(q, shared));
+                let folded = cross(d1, d2).abs() <= eps * scale && d1[0] * d2[0] + d1[1] * d2[1] > 0.0;
+                if folded {
+                    return Err(ParameterError::invalid(
+                        format!("{field}[{}]", j % n),
+                        format!("edges {i} and {j} fold back onto each other: the outline must be a simple polygon"),
+                    ));
+                }
+            } else if meet(a1, a2, b1, b2) {
+                return Err(ParameterError::invalid(
+                    field.to_string(),
+                    format!("edges {i} and {j} cross: the outline must be a simple polygon (it crosses itself)"),
+                ));
+            }
+        }
+    }
+    let area2: f64 = (0..n).map(|i| cross(v(i), v(i + 1))).sum();
+    if area2.abs() <= eps * scale {
+        return Err(ParameterError::invalid(field.to_string(), "encloses no area"));
+    }
+    Ok(())
+}
+
 fn check_point(field: &str, p: [f64; 2]) -> Result<(), ParameterError> {
     finite(&format!("{field}[0]"), p[0])?;
     finite(&format!("{field}[1]"), p[1])
@@ -815,6 +1136,62 @@ mod tests {
 
     fn default() -> PlantParams {
         PlantParams::preset("litoria-caerulea").unwrap()
+    }
+
+    #[test]
+    fn mouth_presets_have_bones_contact_and_hyoid_and_the_2001_model_has_none() {
+        for name in PRESET_NAMES {
+            let p = PlantParams::preset(name).unwrap();
+            let mouth = !name.starts_with("mallett-2001");
+            assert_eq!(!p.bones.is_empty(), mouth, "{name}");
+            assert_eq!(p.contact.is_some(), mouth, "{name}");
+            assert_eq!(p.hyoid.is_some(), mouth, "{name}");
+        }
+    }
+
+    #[test]
+    fn bad_mouth_parameters_name_the_field_and_bound() {
+        let mut p = default();
+        p.contact.as_mut().unwrap().force_at_reference_depth_n = -1.0;
+        assert_eq!(p.validate().unwrap_err().field(), "contact.force_at_reference_depth_n");
+        let mut p = default();
+        p.contact.as_mut().unwrap().exponent = 5.0;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field(), "contact.exponent");
+        assert!(e.to_string().contains("[1, 3]"), "{e}");
+        let mut p = default();
+        p.contact = None;
+        assert_eq!(p.validate().unwrap_err().field(), "contact");
+        // A bow-tie outline crosses itself.
+        let mut p = default();
+        p.bones[0].outline_m = vec![[0.0, 0.0], [0.01, 0.01], [0.01, 0.0], [0.0, 0.01]];
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field(), "bone[0].outline_m");
+        assert!(e.to_string().contains("crosses itself"), "{e}");
+        let mut p = default();
+        p.bones[1].outline_m.truncate(2);
+        assert_eq!(p.validate().unwrap_err().field(), "bone[1].outline_m");
+        let mut p = default();
+        p.bones[1].body = "tongue9".into();
+        assert_eq!(p.validate().unwrap_err().field(), "bone[1].body");
+        let mut p = default();
+        p.bones[0].outline_m[3] = [f64::NAN, 0.0];
+        assert_eq!(p.validate().unwrap_err().field(), "bone[0].outline_m[3][0]");
+    }
+
+    #[test]
+    fn bad_hyoid_parameters_name_the_field_and_bound() {
+        let mut p = default();
+        p.hyoid.as_mut().unwrap().keyframes[2].time_s = 0.0;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field(), "hyoid.keyframes[2].time_s");
+        assert!(e.to_string().contains("> keyframes[1].time_s"), "{e}");
+        let mut p = default();
+        p.hyoid.as_mut().unwrap().muscle = "gg".into();
+        assert_eq!(p.validate().unwrap_err().field(), "hyoid.muscle", "gg originates on the jaw");
+        let mut p = default();
+        p.hyoid.as_mut().unwrap().keyframes[1].offset_m = [0.5, 0.0];
+        assert_eq!(p.validate().unwrap_err().field(), "hyoid.keyframes[1].offset_m[0]");
     }
 
     #[test]
@@ -844,11 +1221,24 @@ mod tests {
     }
 
     #[test]
-    fn shipped_individuals_are_isometric_scalings_of_the_default() {
-        let base = default();
-        for (name, mass_g) in [("L-1", 20.3), ("L-2", 29.0), ("L-3", 37.9)] {
+    fn shipped_individuals_are_scalings_of_their_family() {
+        // The mouth family scales with dynamic similarity, the 2001 model isometrically.
+        for (family, prefix, dynamic) in [("litoria-caerulea", "", true), ("mallett-2001", "mallett-2001-", false)] {
+            let base = PlantParams::preset(family).unwrap();
+            check_individuals(&base, prefix, dynamic);
+        }
+    }
+
+    fn check_individuals(base: &PlantParams, prefix: &str, dynamic: bool) {
+        for (ind, mass_g) in [("L-1", 20.3), ("L-2", 29.0), ("L-3", 37.9)] {
+            let name = format!("{prefix}{ind}");
+            let name = name.as_str();
             let shipped = PlantParams::preset(name).unwrap();
-            let mut scaled = base.scaled_to_body_mass(mass_g * 1e-3, name).unwrap();
+            let mut scaled = if dynamic {
+                base.scaled_dynamically_to_body_mass(mass_g * 1e-3, name).unwrap()
+            } else {
+                base.scaled_to_body_mass(mass_g * 1e-3, name).unwrap()
+            };
             // Only the prose differs (description, notes); every number must match.
             scaled.description = shipped.description.clone();
             scaled.notes = shipped.notes.clone();

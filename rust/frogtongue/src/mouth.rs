@@ -1,0 +1,548 @@
+//! The buccal cavity [proposed: not in the 2001 model]: bone outlines (the palate and skull in
+//! the head frame, the lower jaw and buccal floor moving with the jaw) and smooth dissipative
+//! contact between them and the tongue's capsules.
+//!
+//! **Geometry.** Each tongue segment is a capsule: its axis from its proximal to its distal joint,
+//! inflated by its radius r. Each bone is a closed simple polygon in its body's frame, stored
+//! counter-clockwise. For shallow penetration the capsule–polygon contact is exact with two
+//! feature kinds, each owning its own Voronoi region so that no contact is counted twice:
+//!
+//! * **endpoint–edge**: a capsule endpoint (a circle of radius r) whose projection falls inside
+//!   an edge; signed distance `d = (p − a)·n` along the edge's outward normal, depth `δ = r − d`;
+//! * **corner–axis**: a convex vertex v of the polygon against the closest point q of the capsule
+//!   axis, counted only while `q − v` lies in the vertex's normal cone; depth `δ = r − |q − v|`.
+//!
+//! (Against a straight edge the deepest point of a capsule is one of its endpoints, and where the
+//! capsule passes a convex corner the corner feature takes over, so every point of the capsule is
+//! covered.) Depths beyond r are ignored by the edge feature, so an edge never reaches through a
+//! thin bone to the far side; the stiff law keeps real penetrations a small fraction of that.
+//!
+//! **Law.** Hunt & Crossley (1975): `F_n = k·δⁿ·max(0, 1 + 3/2·c·δ̇)`, smooth at contact, no
+//! sticking at separation, energy-conserving for c = 0; regularized Coulomb friction
+//! `F_t = −μ·F_n·v_t/√(v_t² + v_s²)`. The contact force acts at the bone's contact point c on both
+//! bodies, so through the point Jacobians it gives `Q_r = cross(c − p_r, F)` for the joints r
+//! between the bone's body and the capsule's segment (joints that carry both bodies feel nothing:
+//! the pair is internal to them).
+
+use nalgebra::Vector2;
+
+use crate::chain::{cross, perp, Kinematics};
+use crate::params::{BoneParams, ContactParams, PlantParams};
+
+/// An edge of a counter-clockwise polygon.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Edge {
+    a: Vector2<f64>,
+    /// Unit direction a → b.
+    t: Vector2<f64>,
+    len: f64,
+    /// Outward unit normal (right of the direction of travel).
+    n: Vector2<f64>,
+}
+
+/// A convex vertex with the directions of its incoming and outgoing edges.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Corner {
+    v: Vector2<f64>,
+    t_in: Vector2<f64>,
+    t_out: Vector2<f64>,
+}
+
+/// One bone outline, fixed in a body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bone {
+    pub name: String,
+    /// 0 = ground, i + 1 = segment i.
+    pub body: usize,
+    /// Vertices in the body frame, counter-clockwise.
+    pub outline_m: Vec<Vector2<f64>>,
+    edges: Vec<Edge>,
+    corners: Vec<Corner>,
+    bbox_min: Vector2<f64>,
+    bbox_max: Vector2<f64>,
+    /// The capsules tested against this bone: (segment index, whether its proximal end is also
+    /// tested — only for the first one, so a joint shared by two capsules is tested once).
+    pairs: Vec<(usize, bool)>,
+}
+
+impl Bone {
+    fn new(p: &BoneParams, plant: &PlantParams, radii: &[Option<f64>]) -> Self {
+        let body = plant.body_index(&p.body).expect("validated bone body");
+        let mut pts: Vec<Vector2<f64>> = p.outline_m.iter().map(|v| Vector2::new(v[0], v[1])).collect();
+        let area2: f64 = (0..pts.len()).map(|i| cross(pts[i], pts[(i + 1) % pts.len()])).sum();
+        if area2 < 0.0 {
+            pts.reverse();
+        }
+        let m = pts.len();
+        let edges: Vec<Edge> = (0..m)
+            .map(|i| {
+                let (a, b) = (pts[i], pts[(i + 1) % m]);
+                let d = b - a;
+                let len = d.norm();
+                let t = d / len;
+                Edge { a, t, len, n: Vector2::new(t.y, -t.x) }
+            })
+            .collect();
+        let corners = (0..m)
+            .filter_map(|i| {
+                let (t_in, t_out) = (edges[(i + m - 1) % m].t, edges[i].t);
+                // A left turn of a counter-clockwise outline is a convex (outward-pointing) corner.
+                (cross(t_in, t_out) > 0.0).then_some(Corner { v: pts[i], t_in, t_out })
+            })
+            .collect();
+        let mut bbox_min = pts[0];
+        let mut bbox_max = pts[0];
+        for v in &pts {
+            bbox_min = bbox_min.inf(v);
+            bbox_max = bbox_max.sup(v);
+        }
+        // Capsules on segments hinged distally of the bone's body, except the one hinged to it.
+        let mut pairs = Vec::new();
+        for (i, r) in radii.iter().enumerate() {
+            if r.is_some() && i > body {
+                let first = pairs.is_empty();
+                pairs.push((i, first));
+            }
+        }
+        Self { name: p.name.clone(), body, outline_m: pts, edges, corners, bbox_min, bbox_max, pairs }
+    }
+
+    /// Signed distance of a point (body frame) to the outline: negative inside the bone.
+    pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
+        let mut best = f64::INFINITY;
+        let mut inside = false;
+        let m = self.outline_m.len();
+        for i in 0..m {
+            let (a, b) = (self.outline_m[i], self.outline_m[(i + 1) % m]);
+            let e = b - a;
+            let s = ((p - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+            best = best.min((p - (a + e * s)).norm());
+            if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * e.x / e.y {
+                inside = !inside;
+            }
+        }
+        if inside {
+            -best
+        } else {
+            best
+        }
+    }
+}
+
+/// Normal-force power law δⁿ, with the common exponents evaluated without `powf`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Power {
+    One,
+    ThreeHalves,
+    Two,
+    General(f64),
+}
+
+impl Power {
+    #[inline(always)]
+    fn of(self, d: f64) -> f64 {
+        match self {
+            Power::One => d,
+            Power::ThreeHalves => d * d.sqrt(),
+            Power::Two => d * d,
+            Power::General(n) => d.powf(n),
+        }
+    }
+}
+
+/// The Hunt–Crossley law with regularized friction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactLaw {
+    /// k in F_n = k·δⁿ (N/mⁿ).
+    pub stiffness: f64,
+    pub exponent: f64,
+    power: Power,
+    pub damping_s_per_m: f64,
+    pub friction_coefficient: f64,
+    pub friction_velocity_m_s: f64,
+}
+
+impl ContactLaw {
+    pub fn from_params(c: &ContactParams) -> Self {
+        let n = c.exponent;
+        let power = if n == 1.0 {
+            Power::One
+        } else if n == 1.5 {
+            Power::ThreeHalves
+        } else if n == 2.0 {
+            Power::Two
+        } else {
+            Power::General(n)
+        };
+        Self {
+            stiffness: c.force_at_reference_depth_n / c.reference_depth_m.powf(n),
+            exponent: n,
+            power,
+            damping_s_per_m: c.damping_s_per_m,
+            friction_coefficient: c.friction_coefficient,
+            friction_velocity_m_s: c.friction_velocity_m_s,
+        }
+    }
+
+    /// Normal force (≥ 0) at depth `d` > 0 closing at `d_rate` (m/s, positive = deeper).
+    #[inline(always)]
+    pub fn normal_force_n(&self, d: f64, d_rate: f64) -> f64 {
+        self.stiffness * self.power.of(d) * (1.0 + 1.5 * self.damping_s_per_m * d_rate).max(0.0)
+    }
+
+    /// Elastic energy stored at depth `d`: k·δⁿ⁺¹/(n + 1).
+    pub fn elastic_energy_j(&self, d: f64) -> f64 {
+        if d > 0.0 {
+            self.stiffness * self.power.of(d) * d / (self.exponent + 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// One active contact (world frame), for the observables and the renderer.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactPoint {
+    /// Index of the bone.
+    pub bone: usize,
+    /// Tongue segment index of the capsule.
+    pub segment: usize,
+    /// Contact point on the bone surface.
+    pub point_m: Vector2<f64>,
+    /// Unit normal out of the bone, toward the tongue.
+    pub normal: Vector2<f64>,
+    pub depth_m: f64,
+    pub normal_force_n: f64,
+    pub friction_force_n: f64,
+}
+
+/// Per-evaluation contact results (preallocated; pushing never reallocates).
+#[derive(Debug, Clone, Default)]
+pub struct ContactScratch {
+    pub points: Vec<ContactPoint>,
+    /// Per bone: summed normal force and deepest penetration.
+    pub bone_force_n: Vec<f64>,
+    pub bone_depth_m: Vec<f64>,
+    /// The contacts' generalized force on each joint coordinate.
+    pub generalized_force_n_m: Vec<f64>,
+    /// Prefix sums over joints of u_r and u_r·p_r (relative contact velocities in O(1)).
+    sum_u: Vec<f64>,
+    sum_up: Vec<Vector2<f64>>,
+}
+
+/// The mouth: bones, capsule radii and the contact law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mouth {
+    pub bones: Vec<Bone>,
+    /// Capsule radius per segment (None: the segment takes part in no contact).
+    pub radius_m: Vec<Option<f64>>,
+    pub law: ContactLaw,
+    max_contacts: usize,
+}
+
+impl Mouth {
+    /// The mouth of a parameter set, or None without bones (the 2001 model).
+    pub fn from_params(p: &PlantParams) -> Option<Self> {
+        if p.bones.is_empty() {
+            return None;
+        }
+        let radius_m: Vec<Option<f64>> = p.segments.iter().map(|s| s.capsule_radius()).collect();
+        let bones: Vec<Bone> = p.bones.iter().map(|b| Bone::new(b, p, &radius_m)).collect();
+        let max_contacts = bones
+            .iter()
+            .map(|b| {
+                b.pairs.iter().map(|&(_, prox)| (1 + prox as usize) * b.edges.len() + b.corners.len()).sum::<usize>()
+            })
+            .sum();
+        let law = ContactLaw::from_params(p.contact.as_ref().expect("validated: bones come with a contact law"));
+        Some(Self { bones, radius_m, law, max_contacts })
+    }
+
+    pub fn scratch(&self, n: usize) -> ContactScratch {
+        ContactScratch {
+            points: Vec::with_capacity(self.max_contacts),
+            bone_force_n: vec![0.0; self.bones.len()],
+            bone_depth_m: vec![0.0; self.bones.len()],
+            generalized_force_n_m: vec![0.0; n],
+            sum_u: vec![0.0; n + 1],
+            sum_up: vec![Vector2::zeros(); n + 1],
+        }
+    }
+
+    /// Evaluate every contact for the kinematics in `k` (joint positions, orientations) and the
+    /// joint rates `u`; adds the generalized forces to `gen_force` and records them in `cs`.
+    pub fn apply(&self, k: &Kinematics, u: &[f64], cs: &mut ContactScratch, gen_force: &mut [f64]) {
+        let n = u.len();
+        cs.points.clear();
+        cs.bone_force_n.fill(0.0);
+        cs.bone_depth_m.fill(0.0);
+        cs.generalized_force_n_m[..n].fill(0.0);
+        let mut ready = false;
+        for (bi, bone) in self.bones.iter().enumerate() {
+            // World → bone frame: p_l = Rᵀ (p − o).
+            let (o, c, s) = if bone.body == 0 {
+                (Vector2::zeros(), 1.0, 0.0)
+            } else {
+                (k.joint_m[bone.body - 1], k.cos[bone.body - 1], k.sin[bone.body - 1])
+            };
+            let to_local = |p: Vector2<f64>| {
+                let d = p - o;
+                Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
+            };
+            let to_world = |v: Vector2<f64>| Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y);
+            for &(seg, proximal) in &bone.pairs {
+                let r = self.radius_m[seg].expect("paired capsules have a radius");
+                let a = to_local(k.joint_m[seg]);
+                let b = to_local(k.joint_m[seg + 1]);
+                // Broad phase: the capsule's box against the bone's.
+                let lo = a.inf(&b);
+                let hi = a.sup(&b);
+                if lo.x - r > bone.bbox_max.x
+                    || lo.y - r > bone.bbox_max.y
+                    || hi.x + r < bone.bbox_min.x
+                    || hi.y + r < bone.bbox_min.y
+                {
+                    continue;
+                }
+                if !ready {
+                    // Prefix sums for the relative velocities (once, only if anything is near).
+                    cs.sum_u[0] = 0.0;
+                    cs.sum_up[0] = Vector2::zeros();
+                    for r in 0..n {
+                        cs.sum_u[r + 1] = cs.sum_u[r] + u[r];
+                        cs.sum_up[r + 1] = cs.sum_up[r] + k.joint_m[r] * u[r];
+                    }
+                    ready = true;
+                }
+                let mut emit = |c_l: Vector2<f64>, n_l: Vector2<f64>, depth: f64| {
+                    let cw = to_world(c_l) + o;
+                    let nw = to_world(n_l);
+                    // Velocity of c as a point of the capsule's segment relative to the bone.
+                    let (j0, j1) = (bone.body, seg + 1);
+                    let w = cs.sum_u[j1] - cs.sum_u[j0];
+                    let m = cs.sum_up[j1] - cs.sum_up[j0];
+                    let v_rel = perp(cw * w - m);
+                    let fnorm = self.law.normal_force_n(depth, -nw.dot(&v_rel));
+                    let tw = perp(nw);
+                    let vt = tw.dot(&v_rel);
+                    let vs = self.law.friction_velocity_m_s;
+                    let ft = -self.law.friction_coefficient * fnorm * vt / (vt * vt + vs * vs).sqrt();
+                    let f = nw * fnorm + tw * ft;
+                    for r in j0..j1 {
+                        let q = cross(cw - k.joint_m[r], f);
+                        gen_force[r] += q;
+                        cs.generalized_force_n_m[r] += q;
+                    }
+                    cs.bone_force_n[bi] += fnorm;
+                    cs.bone_depth_m[bi] = cs.bone_depth_m[bi].max(depth);
+                    cs.points.push(ContactPoint {
+                        bone: bi,
+                        segment: seg,
+                        point_m: cw,
+                        normal: nw,
+                        depth_m: depth,
+                        normal_force_n: fnorm,
+                        friction_force_n: ft,
+                    });
+                };
+                // Endpoint–edge features.
+                let ends: &[Vector2<f64>] = if proximal { &[b, a] } else { &[b] };
+                for &p in ends {
+                    for e in &bone.edges {
+                        let w = p - e.a;
+                        let along = w.dot(&e.t);
+                        if !(0.0..=e.len).contains(&along) {
+                            continue;
+                        }
+                        let d = w.dot(&e.n);
+                        if d >= r || d <= -r {
+                            continue;
+                        }
+                        emit(e.a + e.t * along, e.n, r - d);
+                    }
+                }
+                // Corner–axis features.
+                let ab = b - a;
+                let inv_len2 = 1.0 / ab.norm_squared();
+                for cr in &bone.corners {
+                    let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
+                    let w = a + ab * t - cr.v;
+                    let d2 = w.norm_squared();
+                    if d2 >= r * r || w.dot(&cr.t_in) < 0.0 || w.dot(&cr.t_out) > 0.0 {
+                        continue;
+                    }
+                    let d = d2.sqrt();
+                    if d <= 0.0 {
+                        continue;
+                    }
+                    emit(cr.v, w / d, r - d);
+                }
+            }
+        }
+    }
+
+    /// Elastic energy stored in the contacts of the last [`Mouth::apply`].
+    pub fn elastic_energy_j(&self, cs: &ContactScratch) -> f64 {
+        cs.points.iter().map(|p| self.law.elastic_energy_j(p.depth_m)).sum()
+    }
+
+    /// Deepest penetration of any capsule into any bone, measured geometrically (not through
+    /// the contact features): the capsule axis sampled every `step_m`, depth `r − sd`.
+    pub fn deepest_penetration_m(&self, k: &Kinematics, step_m: f64) -> f64 {
+        let mut worst: f64 = 0.0;
+        for bone in &self.bones {
+            let (o, c, s) = if bone.body == 0 {
+                (Vector2::zeros(), 1.0, 0.0)
+            } else {
+                (k.joint_m[bone.body - 1], k.cos[bone.body - 1], k.sin[bone.body - 1])
+            };
+            for &(seg, _) in &bone.pairs {
+                let r = self.radius_m[seg].expect("radius");
+                let (a, b) = (k.joint_m[seg], k.joint_m[seg + 1]);
+                let steps = (((b - a).norm() / step_m).ceil() as usize).max(1);
+                for j in 0..=steps {
+                    let p = a + (b - a) * (j as f64 / steps as f64) - o;
+                    let pl = Vector2::new(c * p.x + s * p.y, -s * p.x + c * p.y);
+                    worst = worst.max(r - bone.signed_distance(pl));
+                }
+            }
+        }
+        worst
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::OpenLoop;
+    use crate::chain::Kinematics;
+    use crate::model::Model;
+    use crate::sim::{simulate, Integrator, SimOptions};
+
+    /// The default mouth with a conservative law (no damping, no friction), no muscles or hyoid,
+    /// and undamped (elastic) joint limits: only conservative forces act.
+    fn conservative_plant() -> Model {
+        let mut p = PlantParams::preset("litoria-caerulea").unwrap();
+        p.muscles.clear();
+        p.strike.excitations.clear();
+        p.strike.jaw = None;
+        p.hyoid = None;
+        for l in &mut p.limits {
+            l.damping_n_m_s_per_rad = 0.0;
+        }
+        let c = p.contact.as_mut().unwrap();
+        c.damping_s_per_m = 0.0;
+        c.friction_coefficient = 0.0;
+        Model::new(p).unwrap()
+    }
+
+    fn contact_energy(model: &Model, q: &[f64]) -> (f64, Vec<f64>, usize) {
+        let n = q.len();
+        let mouth = model.mouth.as_ref().unwrap();
+        let mut k = Kinematics::new(n);
+        model.chain.kinematics(q, &vec![0.0; n], &mut k);
+        let mut cs = mouth.scratch(n);
+        let mut g = vec![0.0; n];
+        mouth.apply(&k, &vec![0.0; n], &mut cs, &mut g);
+        (mouth.elastic_energy_j(&cs), g, cs.points.len())
+    }
+
+    #[test]
+    fn contact_generalized_force_is_minus_the_gradient_of_its_energy() {
+        // Through the point Jacobians Q = −∂V/∂q for the conservative law: checked against central
+        // finite differences of the contact energy, in postures pressing the tongue into the
+        // floor, over the symphysis corner and up into the palate.
+        let model = conservative_plant();
+        let pi = std::f64::consts::PI;
+        let postures: [[f64; 4]; 6] = [
+            [0.0, pi, 0.01, 0.01],   // pressed into the floor of the shut mouth
+            [-0.5, pi, 0.02, -0.01], // pressed into the floor, mouth open
+            [0.0, 3.0, -0.25, 0.0],  // raised into the palate, mouth shut
+            [-0.6, -1.2, 0.5, 0.5],  // everted, curling back under the chin
+            [0.0, 0.0, 0.35, 0.0],   // caught across the shut jaws, bent up at the snout
+            [-0.2, 0.05, 0.0, 0.0],  // pointing out under the upper-jaw tip
+        ];
+        let mut tested = 0;
+        let mut counts = Vec::new();
+        for q in postures {
+            let (_, g, n_contacts) = contact_energy(&model, &q);
+            counts.push(n_contacts);
+            if n_contacts == 0 {
+                continue;
+            }
+            tested += 1;
+            for r in 0..4 {
+                let h = 1e-8;
+                let (mut qp, mut qm) = (q, q);
+                qp[r] += h;
+                qm[r] -= h;
+                let fd = -(contact_energy(&model, &qp).0 - contact_energy(&model, &qm).0) / (2.0 * h);
+                let scale = g.iter().map(|v| v.abs()).fold(1e-9, f64::max);
+                assert!((fd - g[r]).abs() < 1e-5 * scale, "q={q:?} r={r}: FD {fd} vs {}", g[r]);
+            }
+        }
+        assert!(tested >= 4, "only {tested} postures touched bone: contacts per posture {counts:?}");
+    }
+
+    #[test]
+    fn undamped_contact_conserves_energy_through_a_bounce() {
+        let model = conservative_plant();
+        let mut y = model.initial_state();
+        // Mouth open 29 deg, the tongue raised 0.24 rad off the floor and swinging down onto it.
+        y[..4].copy_from_slice(&[-0.5, 2.9, 0.0, 0.0]);
+        y[5] = 20.0;
+        let mut opts = SimOptions::new(0.0, 0.03);
+        opts.integrator = Integrator::dopri5(1e-11, 1e-14);
+        opts.output_rate_hz = 20_000.0;
+        let mut inputs = OpenLoop::silent(0);
+        let traj = simulate(&model, &mut inputs, &y, &opts).unwrap();
+        let energy: Vec<f64> = (0..traj.len())
+            .map(|i| traj.kinetic_energy_j[i] + traj.contact_energy_j[i] + traj.limit_energy_j[i])
+            .collect();
+        let peak_force = traj.contact_force_n.iter().cloned().fold(0.0, f64::max);
+        assert!(peak_force > 1e-3, "the tongue must hit bone (peak contact force {peak_force} N)");
+        let e0 = energy[0];
+        let drift = energy.iter().map(|e| (e - e0).abs()).fold(0.0, f64::max) / e0;
+        assert!(drift < 1e-6, "relative energy drift {drift}");
+    }
+
+    #[test]
+    fn damped_contact_only_dissipates() {
+        let mut p = conservative_plant().params.clone();
+        p.contact.as_mut().unwrap().damping_s_per_m = 0.5;
+        p.contact.as_mut().unwrap().friction_coefficient = 0.1;
+        let model = Model::new(p).unwrap();
+        let mut y = model.initial_state();
+        y[..4].copy_from_slice(&[-0.5, 2.9, 0.0, 0.0]);
+        y[5] = 20.0;
+        let mut opts = SimOptions::new(0.0, 0.03);
+        opts.integrator = Integrator::dopri5(1e-10, 1e-13);
+        opts.output_rate_hz = 20_000.0;
+        let traj = simulate(&model, &mut OpenLoop::silent(0), &y, &opts).unwrap();
+        let e: Vec<f64> = (0..traj.len())
+            .map(|i| traj.kinetic_energy_j[i] + traj.contact_energy_j[i] + traj.limit_energy_j[i])
+            .collect();
+        for w in e.windows(2) {
+            assert!(w[1] <= w[0] * (1.0 + 1e-9), "energy rose: {} -> {}", w[0], w[1]);
+        }
+        assert!(e[e.len() - 1] < 0.99 * e[0], "the bounce must lose energy");
+    }
+
+    #[test]
+    fn resting_tongue_touches_the_floor_without_force() {
+        let model = Model::preset("litoria-caerulea").unwrap();
+        let q = model.initial_state();
+        let (energy, g, _) = contact_energy(&model, &q[..4]);
+        assert!(energy < 1e-15 && g.iter().all(|v| v.abs() < 1e-12), "{energy} {g:?}");
+    }
+
+    #[test]
+    fn signed_distance_is_negative_inside_the_bone() {
+        let model = Model::preset("litoria-caerulea").unwrap();
+        let skull = &model.mouth.as_ref().unwrap().bones[0];
+        assert!(skull.signed_distance(Vector2::new(0.010, 0.005)) < 0.0); // in the skull
+        let d = skull.signed_distance(Vector2::new(0.010, 0.0));
+        assert!((d - 0.0026).abs() < 1e-4, "{d}"); // 2.6 mm below the palate vertex at x = 10 mm
+        assert!(skull.signed_distance(Vector2::new(0.030, 0.0)) > 0.005); // in front of the snout
+    }
+}
