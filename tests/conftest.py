@@ -9,9 +9,15 @@ def plant():
     return frogtongue.Plant.preset()
 
 
+@pytest.fixture(scope="session")
+def paper_plant():
+    """The 2001 model (no mouth, fixed hyoid): for balances that have no contact terms."""
+    return frogtongue.Plant.preset("mallett-2001")
+
+
 def bare_chain_dict(gravity: bool):
-    """The default chain with muscles, limits and the strike removed (a conservative system)."""
-    d = frogtongue.Plant.preset().to_dict()
+    """The 2001 model's chain with muscles, limits and the strike removed (a conservative system)."""
+    d = frogtongue.Plant.preset("mallett-2001").to_dict()
     d["muscle"] = []
     d["limit"] = []
     d["strike"] = {"start_time_s": 0.0}

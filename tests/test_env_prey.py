@@ -38,7 +38,7 @@ def test_prey_is_drawn_inside_the_sector_and_observed():
 
 def _strike_family(n=250):
     """Open-loop strikes (pulse pairs on the 1 ms grid, constant excitations) and their tip paths."""
-    plant = frogtongue.Plant.preset()
+    plant = frogtongue.Plant.preset("mallett-2001")  # the plant of PreyStrike-v0
     rng = np.random.default_rng(12)
     out = []
     for _ in range(n):

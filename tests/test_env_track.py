@@ -53,7 +53,8 @@ def test_registered_quietly_on_import_and_registration_is_idempotent():
             "print(sorted(k for k in gymnasium.registry if k.startswith('frogtongue/')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stderr == ""
-    assert out.stdout.strip() == "['frogtongue/PreyStrike-v0', 'frogtongue/TongueTrack-v0']"
+    assert out.stdout.strip() == ("['frogtongue/PreyStrike-v0', 'frogtongue/PreyStrike-v1', "
+                                  "'frogtongue/TongueTrack-v0', 'frogtongue/TongueTrack-v1']")
     spec = gym.spec(ENV_ID)
     assert spec.vector_entry_point == "frogtongue.envs.vector:TongueTrackVectorEnv"
 
@@ -261,7 +262,9 @@ def test_each_trial_is_tracked_with_its_individuals_preset():
     env = gym.make(ENV_ID).unwrapped
     for tid in ("L-1_t1", "L-3_t2"):
         env.reset(seed=0, options={"trial": tid})
-        assert env.plant.to_dict() == frogtongue.Plant.preset(tid.split("_")[0]).to_dict()
+        # v0 runs the 2001 model's family: L-1 -> mallett-2001-L-1.
+        want = frogtongue.family_preset(tid.split("_")[0], "mallett-2001")
+        assert env.plant.to_dict() == frogtongue.Plant.preset(want).to_dict()
     env = gym.make(ENV_ID, plant="litoria-caerulea").unwrapped
     env.reset(seed=0, options={"trial": "L-1_t1"})
     assert env.plant.name == "litoria-caerulea"

@@ -70,7 +70,7 @@ def test_momentum_terms_close_on_an_arbitrary_posture():
     tongue lifted), so the share is not an artefact of one configuration."""
     import frogtongue as ft
 
-    p = ft.Plant.preset()
+    p = ft.Plant.preset("mallett-2001")
     r = p.simulate(0.03, start_time_s=0.0, pulses=[], excitation={"gg": 1.0, "hg": 0.02},
                    initial_state={"q": [-0.4, 1.5, 0.2, -0.1]}, dt_s=1e-5, output_rate_hz=1e5)
     mt = ex.momentum_terms(r, p)

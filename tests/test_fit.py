@@ -15,7 +15,7 @@ X_TRUE = [ft.units.dyn_cm_to_n_m(480), 0.003, ft.units.dyn_cm_to_n_m(400), 0.028
 
 def self_generated_trial(x=X_TRUE):
     """A trial made by the model itself: known pulses and scales, smooth EMG envelopes."""
-    plant = ft.Plant.preset()
+    plant = ft.Plant.preset("mallett-2001")
     t_exc = np.arange(-0.02, 0.25, 1 / RATE)
     gg = np.exp(-0.5 * (t_exc / 0.008) ** 2)
     hg = np.exp(-0.5 * ((t_exc - 0.11) / 0.03) ** 2)
@@ -40,11 +40,11 @@ def trial():
 
 @pytest.fixture(scope="module")
 def fitted(trial):
-    return fit.fit_trial(trial, ft.Plant.preset(), population=24, generations=40, seed=1, progress=False)
+    return fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), population=24, generations=40, seed=1, progress=False)
 
 
 def test_true_parameters_reproduce_the_trial_exactly(trial):
-    e = fit.evaluate(trial, X_TRUE, ft.Plant.preset())
+    e = fit.evaluate(trial, X_TRUE, ft.Plant.preset("mallett-2001"))
     assert e["score"] == pytest.approx(1.0, abs=1e-12)
     for k in fit.SERIES:
         assert e["r2"][k] == pytest.approx(1.0, abs=1e-12)
@@ -66,9 +66,9 @@ def test_fit_recovers_known_parameters(fitted):
 
 def test_fit_is_deterministic_for_a_seed(trial):
     kw = dict(population=8, generations=3, progress=False)
-    a = fit.fit_trial(trial, ft.Plant.preset(), seed=5, **kw)
-    b = fit.fit_trial(trial, ft.Plant.preset(), seed=5, **kw)
-    c = fit.fit_trial(trial, ft.Plant.preset(), seed=6, **kw)
+    a = fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), seed=5, **kw)
+    b = fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), seed=5, **kw)
+    c = fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), seed=6, **kw)
     assert a.x == b.x and a.history == b.history
     assert a.x != c.x
 
@@ -82,7 +82,7 @@ def test_fitted_parameters_stay_within_the_paper_ranges(fitted):
 
 
 def test_simulate_fit_matches_the_fitter_rollout(trial, fitted):
-    sim = fit.simulate_fit(fitted, trial, ft.Plant.preset(), output_rate_hz=120.0)
+    sim = fit.simulate_fit(fitted, trial, ft.Plant.preset("mallett-2001"), output_rate_hz=120.0)
     r2 = ft.metrics.r2(sim.tongue_tip_xy_m[:, 0], trial.tongue_tip_xy_m[:, 0])
     assert r2 == pytest.approx(fitted.r2["tongue_x"], abs=1e-9)
 
@@ -122,7 +122,7 @@ def test_fit_cli_on_a_malformed_trial_reports_the_loader_error(trial, tmp_path, 
 
 def test_bad_bounds_are_rejected(trial):
     with pytest.raises(ft.InputError):
-        fit.fit_trial(trial, ft.Plant.preset(), bounds="loose", progress=False)
+        fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), bounds="loose", progress=False)
     with pytest.raises(ft.InputError):
-        fit.fit_trial(trial, ft.Plant.preset(), bounds={"opening_torque_dyn_cm": (600, 300)}, generations=1,
+        fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), bounds={"opening_torque_dyn_cm": (600, 300)}, generations=1,
                       population=4, progress=False)

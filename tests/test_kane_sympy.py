@@ -114,7 +114,7 @@ def random_case(rng, n, gravity_on):
 
 def build_plant(segs, g, gravity_on):
     n = len(segs)
-    d = frogtongue.Plant.preset().to_dict()
+    d = frogtongue.Plant.preset("mallett-2001").to_dict()  # the bare chain: no mouth to edit
     d["segment"] = segs
     d["muscle"] = []
     d["limit"] = []

@@ -81,11 +81,11 @@ def test_genioglossus_at_zero_leaves_the_tongue_path_nearly_unchanged(plant):
     assert np.max(base.muscle("gg", "activation")) > 0.05
 
 
-def test_tongue_momentum_balance_about_the_symphysis(plant):
+def test_tongue_momentum_balance_about_the_symphysis(paper_plant):
     """dH_T/dt about the moving symphysis = symphysis limit torque + muscle moments about it
     + the inertial drive from the jaw (-m_T (c_T - S) x a_S): checks the muscle
     generalized-force output and the tongue's angular momentum against each other."""
-    d = plant.to_dict()
+    d = paper_plant.to_dict()
     d["initial"] = {"q_rad": [-0.4, 1.5, 0.2, -0.1]}
     p = Plant.from_dict(d)
     r = p.simulate(0.03, start_time_s=0.0, pulses=[], excitation={"gg": 1.0, "hg": 0.02}, dt_s=1e-5,

@@ -87,7 +87,8 @@ def test_excitation_series_and_scale_reach_the_activation(plant):
                                rtol=1e-12, atol=1e-12)
 
 
-def test_paper_pulse_pair_equals_explicit_pulses(plant):
+def test_paper_pulse_pair_equals_explicit_pulses(paper_plant):
+    plant = paper_plant  # the pair below is the 2001 model's default strike
     pair = {"opening_torque_n_m": 4.65e-5, "opening_onset_s": 0.002, "closing_torque_n_m": 4.1e-5,
             "closing_onset_s": 0.03, "closing_duration_s": 0.17}
     explicit = [{"onset_s": 0.002, "torque_n_m": -4.65e-5, "duration_s": 0.028},

@@ -16,7 +16,7 @@ from . import emg
 from ._native import __version__ as _native_version
 from . import metrics
 from .errors import FrogtongueError, InputError, ParameterError, SimulationDiverged, TrialFormatError
-from .plant import PRESETS, Plant
+from .plant import DEFAULT_FAMILY, FAMILIES, PRESETS, Plant, family_preset
 from .result import SimulationResult
 from .trial import Trial, load_trial, load_trials, write_trial
 from .envs import register_envs as _register_envs
@@ -28,6 +28,9 @@ __version__ = _native_version
 __all__ = [
     "Plant",
     "PRESETS",
+    "FAMILIES",
+    "DEFAULT_FAMILY",
+    "family_preset",
     "SimulationResult",
     "FrogtongueError",
     "ParameterError",

@@ -53,9 +53,13 @@ def muscle_paths(result: SimulationResult, plant) -> dict:
     lies counter-clockwise of the chord from the last included point to the next listed point.
     """
     seg_index = {name: i for i, name in enumerate(plant.segment_names)}
+    d = plant.to_dict()
+    hyoid_muscle = d.get("hyoid", {}).get("muscle")
     out = {}
-    for m in plant.to_dict().get("muscle", []):
+    for m in d.get("muscle", []):
         origin = _point_xy(result, seg_index, m["origin"]["body"], m["origin"]["point_m"])
+        if m["name"] == hyoid_muscle:  # the hyoid carries this origin (docs/model.md §7)
+            origin = origin + result.hyoid_offset_m
         vias = [(v.get("wrap"), _point_xy(result, seg_index, v["body"], v["point_m"])) for v in m.get("via", [])]
         heads = []
         for ins in m["insertion"]:

@@ -169,8 +169,12 @@ def _plt():
 # Shared measurements
 # --------------------------------------------------------------------------------------------
 
+#: The paper's experiments run on the 2001 model unless a plant is given.
+PAPER_PRESET = "mallett-2001"
+
+
 def _default_plant(plant: Optional[Plant]) -> Plant:
-    return plant if plant is not None else Plant.preset()
+    return plant if plant is not None else Plant.preset(PAPER_PRESET)
 
 
 def _strike(plant: Plant, **kw) -> SimulationResult:

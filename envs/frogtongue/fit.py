@@ -50,11 +50,24 @@ WIDE_BOUNDS = {
 }
 
 
-def plant_for_trial(trial: Trial) -> Plant:
-    """The preset of the trial's individual when one ships (L-1, L-2, L-3), else the default."""
-    from .plant import PRESETS
+#: The generator of the shipped reference set, which simulated the 2001 model (mallett-2001).
+SYNTH_V1 = "frogtongue.synth v1"
 
-    return Plant.preset(trial.individual if trial.individual in PRESETS else "litoria-caerulea")
+
+def trial_family(trial: Trial) -> str:
+    """The plant family a trial is fitted with by default: ``"mallett-2001"`` for the shipped
+    reference set (made by the 2001 model, ``frogtongue.synth v1``), else the default family."""
+    prov = getattr(trial, "provenance", None) or {}
+    gen = prov.get("generator") if isinstance(prov, Mapping) else None
+    return "mallett-2001" if gen == SYNTH_V1 else "litoria-caerulea"
+
+
+def plant_for_trial(trial: Trial, family: Optional[str] = None) -> Plant:
+    """The preset of the trial's individual (L-1, L-2, L-3) in ``family`` (default:
+    :func:`trial_family`), else that family's base preset."""
+    from .plant import family_preset
+
+    return Plant.preset(family_preset(trial.individual, family or trial_family(trial)))
 
 
 def excitation_from_trial(trial: Trial, muscles: Sequence[str], *, lowpass_hz: float = 5.0,

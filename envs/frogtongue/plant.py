@@ -20,9 +20,23 @@ from . import _native
 from .errors import InputError
 from .result import SimulationResult
 
-__all__ = ["Plant", "PRESETS"]
+__all__ = ["Plant", "PRESETS", "FAMILIES", "DEFAULT_FAMILY", "family_preset"]
 
 PRESETS: tuple = tuple(_native.NativePlant.preset_names())
+#: Plant families: a base preset and the prefix of its scaled individuals (L-1, L-2, L-3).
+#: ``litoria-caerulea`` (the default) has the mouth and the moving hyoid; ``mallett-2001`` is the
+#: 2001 model (no mouth, fixed hyoid), kept bit for bit.
+FAMILIES: dict = {"litoria-caerulea": "", "mallett-2001": "mallett-2001-"}
+DEFAULT_FAMILY = "litoria-caerulea"
+
+
+def family_preset(individual: Optional[str], family: str = DEFAULT_FAMILY) -> str:
+    """The preset of ``individual`` (``"L-1"``..``"L-3"``) in ``family``, or the family's base
+    preset when the family has no such individual (or ``individual`` is None)."""
+    if family not in FAMILIES:
+        raise InputError(f"plant_family: {family!r} is not one of {', '.join(FAMILIES)}")
+    name = f"{FAMILIES[family]}{individual}" if individual else None
+    return name if name in PRESETS and name not in FAMILIES else family
 
 ArrayLike = Union[Sequence[float], np.ndarray]
 
@@ -104,8 +118,9 @@ class Plant:
     # -- construction ------------------------------------------------------------------
     @classmethod
     def preset(cls, name: str = "litoria-caerulea") -> "Plant":
-        """A shipped parameter set: ``"litoria-caerulea"`` (default, ~30 g) or the scaled
-        individuals ``"L-1"``, ``"L-2"``, ``"L-3"``."""
+        """A shipped parameter set (:data:`PRESETS`): ``"litoria-caerulea"`` (default, ~30 g, with
+        the mouth and moving hyoid) and its scaled individuals ``"L-1"``, ``"L-2"``, ``"L-3"``;
+        ``"mallett-2001"`` (the 2001 model) and ``"mallett-2001-L-1"``..``"-L-3"``."""
         return cls(_native.NativePlant.preset(str(name)))
 
     @classmethod

@@ -46,14 +46,20 @@ def _setup_for(env_id: str, kwargs: dict):
     from .envs.tongue_track import TongueTrackEnv
     from .envs.vector import _bind
 
+    import gymnasium
+
     name = env_id.split(":")[-1]
-    if name == "frogtongue/TongueTrack-v0":
+    from .envs import ENV_IDS
+
+    if name not in ENV_IDS:
+        raise InputError(f"env_id: expected one of {', '.join(repr(i) for i in ENV_IDS)}, got {env_id!r}")
+    # The registered kwargs (the version's plant family) first, then the caller's.
+    kwargs = {**gymnasium.spec(name).kwargs, **kwargs}
+    if "TongueTrack" in name:
         kw = _bind(TongueTrackEnv, kwargs)
         return track_setup(kw), kw
-    if name == "frogtongue/PreyStrike-v0":
-        kw = _bind(PreyStrikeEnv, kwargs)
-        return prey_setup(kw), kw
-    raise InputError(f"env_id: expected 'frogtongue/TongueTrack-v0' or 'frogtongue/PreyStrike-v0', got {env_id!r}")
+    kw = _bind(PreyStrikeEnv, kwargs)
+    return prey_setup(kw), kw
 
 
 class EnvView:

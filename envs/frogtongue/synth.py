@@ -82,7 +82,8 @@ GENERATOR = "frogtongue.synth v1"
 #: The master seed of the shipped set.
 DEFAULT_SEED = 2001
 #: Individual id -> (plant preset, body mass in g) [paper: the mass range; the presets are scaled].
-INDIVIDUALS = {"L-1": ("L-1", 20.3), "L-2": ("L-2", 29.0), "L-3": ("L-3", 37.9)}
+#: The set was made with the 2001 model (no mouth): its individuals are mallett-2001-L-1..3.
+INDIVIDUALS = {"L-1": ("mallett-2001-L-1", 20.3), "L-2": ("mallett-2001-L-2", 29.0), "L-3": ("mallett-2001-L-3", 37.9)}
 TRIALS_PER_INDIVIDUAL = 3
 #: The ids of the shipped set, in order.
 TRIAL_IDS = tuple(f"{ind}_t{k}" for ind in INDIVIDUALS for k in range(1, TRIALS_PER_INDIVIDUAL + 1))

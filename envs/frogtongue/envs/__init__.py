@@ -2,8 +2,11 @@
 
 ``import frogtongue`` registers them (quietly, once):
 
-* ``frogtongue/TongueTrack-v0`` — track a reference strike (:class:`TongueTrackEnv`);
-* ``frogtongue/PreyStrike-v0`` — touch a prey at a random reachable point (:class:`PreyStrikeEnv`).
+* ``frogtongue/TongueTrack-v1`` — track a reference strike (:class:`TongueTrackEnv`);
+* ``frogtongue/PreyStrike-v1`` — touch a prey at a random reachable point (:class:`PreyStrikeEnv`);
+
+both on the plant with a mouth (preset family ``litoria-caerulea``). The ``-v0`` ids are the same
+tasks on the 2001 model (``mallett-2001``), kept so results made with them stay reproducible.
 
 Each id's ``vector_entry_point`` is a native vector env (``gymnasium.make_vec(id, num_envs=N)``:
 :class:`TongueTrackVectorEnv`, :class:`PreyStrikeVectorEnv`); ``frogtongue.sb3`` adapts the same
@@ -19,12 +22,14 @@ from .vector import FrogtongueVectorEnv, PreyStrikeVectorEnv, TongueTrackVectorE
 __all__ = ["TongueTrackEnv", "PreyStrikeEnv", "FrogtongueVectorEnv", "TongueTrackVectorEnv",
            "PreyStrikeVectorEnv", "register_envs", "ENV_IDS"]
 
-#: id -> (entry point, vector entry point)
+_TRACK = ("frogtongue.envs.tongue_track:TongueTrackEnv", "frogtongue.envs.vector:TongueTrackVectorEnv")
+_PREY = ("frogtongue.envs.prey_strike:PreyStrikeEnv", "frogtongue.envs.vector:PreyStrikeVectorEnv")
+#: id -> (entry point, vector entry point, plant family)
 _REGISTRY = {
-    "frogtongue/TongueTrack-v0": ("frogtongue.envs.tongue_track:TongueTrackEnv",
-                                  "frogtongue.envs.vector:TongueTrackVectorEnv"),
-    "frogtongue/PreyStrike-v0": ("frogtongue.envs.prey_strike:PreyStrikeEnv",
-                                 "frogtongue.envs.vector:PreyStrikeVectorEnv"),
+    "frogtongue/TongueTrack-v0": (*_TRACK, "mallett-2001"),
+    "frogtongue/PreyStrike-v0": (*_PREY, "mallett-2001"),
+    "frogtongue/TongueTrack-v1": (*_TRACK, "litoria-caerulea"),
+    "frogtongue/PreyStrike-v1": (*_PREY, "litoria-caerulea"),
 }
 ENV_IDS = tuple(_REGISTRY)
 
@@ -33,7 +38,8 @@ def register_envs() -> None:
     """Register the environments with Gymnasium (idempotent, silent)."""
     import gymnasium
 
-    for env_id, (entry, vector_entry) in _REGISTRY.items():
+    for env_id, (entry, vector_entry, family) in _REGISTRY.items():
         if env_id in gymnasium.registry:
             continue
-        gymnasium.register(id=env_id, entry_point=entry, vector_entry_point=vector_entry)
+        gymnasium.register(id=env_id, entry_point=entry, vector_entry_point=vector_entry,
+                           kwargs={"plant_family": family})

@@ -21,12 +21,12 @@ import numpy as np
 
 from .. import _native
 from ..errors import InputError
-from ..plant import PRESETS, Plant
+from ..plant import FAMILIES, PRESETS, Plant, family_preset
 from ..trial import Trial, load_trial, load_trials
 
 #: Bound of observation entries the physics does not bound (the largest float32).
 UNBOUNDED = float(np.finfo(np.float32).max)
-#: The plant used when a trial's individual is not a preset name, and for PreyStrike.
+#: The plant family of an env built directly (the registered ``-v0`` ids pass ``"mallett-2001"``).
 DEFAULT_PRESET = "litoria-caerulea"
 #: Info keys that hold flags (stored as 0/1 in the native info buffer).
 BOOL_INFO = ("diverged", "is_success")
@@ -223,15 +223,24 @@ def _common(kw: dict) -> dict:
     )
 
 
+def plant_family(kw: dict) -> str:
+    """The ``plant_family`` kwarg, checked: the family whose presets a ``plant=None`` env uses."""
+    fam = kw.get("plant_family", DEFAULT_PRESET)
+    if not isinstance(fam, str) or fam not in FAMILIES:
+        raise InputError(f"plant_family: expected one of {', '.join(FAMILIES)}, got {fam!r}")
+    return fam
+
+
 def track_setup(kw: dict) -> EnvSetup:
     """The TongueTrack configuration from its constructor arguments."""
     c = _common(kw)
     trials = resolve_trials(kw["trials"])
+    family = plant_family(kw)
     if kw["plant"] is None:
         cache: dict = {}
         plants_of = []
         for t in trials:
-            name = t.individual if t.individual in PRESETS else DEFAULT_PRESET
+            name = family_preset(t.individual, family)
             if name not in cache:
                 cache[name] = Plant.preset(name)
             plants_of.append(cache[name])
@@ -262,7 +271,7 @@ def track_setup(kw: dict) -> EnvSetup:
 def prey_setup(kw: dict) -> EnvSetup:
     """The PreyStrike configuration from its constructor arguments."""
     c = _common(kw)
-    plant = resolve_plant(DEFAULT_PRESET if kw["plant"] is None else kw["plant"])
+    plant = resolve_plant(plant_family(kw) if kw["plant"] is None else kw["plant"])
     dur = number("episode_duration_s", kw["episode_duration_s"], positive=True)
     steps = int(math.floor(dur / c["control_dt_s"] + 1e-9))
     if steps < 1:

@@ -114,7 +114,8 @@ class PreyStrikeEnv(FrogtongueEnv):
 
     | Parameter                  | Type                     | Default          | Description |
     |----------------------------|--------------------------|------------------|-------------|
-    | plant                      | None, str, Plant, dict   | `None`           | preset name, TOML path, Plant or parameter dict; None: "litoria-caerulea" |
+    | plant                      | None, str, Plant, dict   | `None`           | preset name, TOML path, Plant or parameter dict; None: the base preset of `plant_family` |
+    | plant_family               | str                      | `"litoria-caerulea"` | presets used when `plant` is None: "litoria-caerulea" (the mouth plant; v1) or "mallett-2001" (the 2001 model; v0) |
     | control_dt_s               | float                    | `0.001`          | control step (s) |
     | physics_substeps           | int                      | `10`             | RK4 substeps per control step |
     | action_mode                | str                      | `"normalized"`   | "normalized" (Box(−1, 1)) or "raw" (N·m and excitation 0..1) |
@@ -139,12 +140,14 @@ class PreyStrikeEnv(FrogtongueEnv):
 
     ## Version History
 
-    - v0: initial release (frogtongue 0.1).
+    - v1: the plant with the mouth (bone contacts, moving hyoid; preset family "litoria-caerulea").
+    - v0: initial release (frogtongue 0.1), on the 2001 model (preset family "mallett-2001").
     """
 
     def __init__(
         self,
         plant: Any = None,
+        plant_family: str = "litoria-caerulea",
         control_dt_s: float = 0.001,
         physics_substeps: int = 10,
         action_mode: str = "normalized",
@@ -168,7 +171,8 @@ class PreyStrikeEnv(FrogtongueEnv):
         render_height: int = 360,
     ) -> None:
         kwargs = dict(
-            plant=plant, control_dt_s=control_dt_s, physics_substeps=physics_substeps, action_mode=action_mode,
+            plant=plant, plant_family=plant_family, control_dt_s=control_dt_s, physics_substeps=physics_substeps,
+            action_mode=action_mode,
             max_jaw_torque_n_m=max_jaw_torque_n_m, max_excitation=max_excitation, episode_duration_s=episode_duration_s,
             distance_weight=distance_weight, success_bonus=success_bonus, effort_weight=effort_weight,
             torque_weight=torque_weight, contact_radius_m=contact_radius_m,

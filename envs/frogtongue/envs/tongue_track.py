@@ -146,7 +146,8 @@ class TongueTrackEnv(FrogtongueEnv):
     | Parameter                  | Type                     | Default          | Description |
     |----------------------------|--------------------------|------------------|-------------|
     | trials                     | None, path, Trial, list  | `None`           | trials to track; None: the shipped synthetic reference set |
-    | plant                      | None, str, Plant, dict   | `None`           | one plant for every trial (preset name, TOML path, Plant, dict); None: each trial's individual preset |
+    | plant                      | None, str, Plant, dict   | `None`           | one plant for every trial (preset name, TOML path, Plant, dict); None: each trial's individual preset of `plant_family` |
+    | plant_family               | str                      | `"litoria-caerulea"` | presets used when `plant` is None: "litoria-caerulea" (the mouth plant; v1) or "mallett-2001" (the 2001 model; v0) |
     | control_dt_s               | float                    | `0.001`          | control step (s); 1/120 gives the video rate |
     | physics_substeps           | int                      | `10`             | RK4 substeps per control step (0.1 ms each by default) |
     | action_mode                | str                      | `"normalized"`   | "normalized" (Box(−1, 1)) or "raw" (N·m and excitation 0..1) |
@@ -170,13 +171,15 @@ class TongueTrackEnv(FrogtongueEnv):
 
     ## Version History
 
-    - v0: initial release (frogtongue 0.1).
+    - v1: the plant with the mouth (bone contacts, moving hyoid; preset family "litoria-caerulea").
+    - v0: initial release (frogtongue 0.1), on the 2001 model (preset family "mallett-2001").
     """
 
     def __init__(
         self,
         trials: Any = None,
         plant: Any = None,
+        plant_family: str = "litoria-caerulea",
         control_dt_s: float = 0.001,
         physics_substeps: int = 10,
         action_mode: str = "normalized",
@@ -199,7 +202,8 @@ class TongueTrackEnv(FrogtongueEnv):
         render_height: int = 360,
     ) -> None:
         kwargs = dict(
-            trials=trials, plant=plant, control_dt_s=control_dt_s, physics_substeps=physics_substeps,
+            trials=trials, plant=plant, plant_family=plant_family, control_dt_s=control_dt_s,
+            physics_substeps=physics_substeps,
             action_mode=action_mode, max_jaw_torque_n_m=max_jaw_torque_n_m, max_excitation=max_excitation, tongue_weight=tongue_weight,
             jaw_weight=jaw_weight, gape_weight=gape_weight, effort_weight=effort_weight,
             torque_weight=torque_weight, lookahead_s=tuple(lookahead_s),

@@ -842,11 +842,20 @@ impl EnvBatch {
         model.chain.kinematics(&slot.y[..n], &slot.y[n..2 * n], &mut s.kin);
         let k = &s.kin;
         let joint_xy_m = k.joint_m.iter().map(|p| [p.x, p.y]).collect();
+        // The hyoid's offset at the plant's current time moves its muscle's origin.
+        let t = slot.t_origin + slot.k as f64 * self.cfg.physics_dt_s;
+        let hyoid = model.hyoid.as_ref().map(|h| (h.muscle, h.offset(t).0));
         let muscle_paths = model
             .muscles
             .iter()
-            .map(|mus| {
-                let origin = k.point(mus.origin.body, mus.origin.local_m);
+            .enumerate()
+            .map(|(j, mus)| {
+                let mut origin = k.point(mus.origin.body, mus.origin.local_m);
+                if let Some((hm, d)) = hyoid {
+                    if hm == j {
+                        origin += d;
+                    }
+                }
                 mus.heads
                     .iter()
                     .map(|head| {
