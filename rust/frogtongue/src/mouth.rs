@@ -308,9 +308,9 @@ impl Mouth {
                     // Prefix sums for the relative velocities (once, only if anything is near).
                     cs.sum_u[0] = 0.0;
                     cs.sum_up[0] = Vector2::zeros();
-                    for r in 0..n {
-                        cs.sum_u[r + 1] = cs.sum_u[r] + u[r];
-                        cs.sum_up[r + 1] = cs.sum_up[r] + k.joint_m[r] * u[r];
+                    for (r, (&ur, p)) in u.iter().zip(&k.joint_m[..n]).enumerate() {
+                        cs.sum_u[r + 1] = cs.sum_u[r] + ur;
+                        cs.sum_up[r + 1] = cs.sum_up[r] + p * ur;
                     }
                     ready = true;
                 }
@@ -328,10 +328,12 @@ impl Mouth {
                     let vs = self.law.friction_velocity_m_s;
                     let ft = -self.law.friction_coefficient * fnorm * vt / (vt * vt + vs * vs).sqrt();
                     let f = nw * fnorm + tw * ft;
-                    for r in j0..j1 {
-                        let q = cross(cw - k.joint_m[r], f);
-                        gen_force[r] += q;
-                        cs.generalized_force_n_m[r] += q;
+                    let joints = k.joint_m[j0..j1].iter();
+                    let (g, gc) = (&mut gen_force[j0..j1], &mut cs.generalized_force_n_m[j0..j1]);
+                    for ((p, gr), gcr) in joints.zip(g.iter_mut()).zip(gc.iter_mut()) {
+                        let q = cross(cw - p, f);
+                        *gr += q;
+                        *gcr += q;
                     }
                     cs.bone_force_n[bi] += fnorm;
                     cs.bone_depth_m[bi] = cs.bone_depth_m[bi].max(depth);
