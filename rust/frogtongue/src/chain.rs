@@ -427,8 +427,8 @@ mod tests {
             let mut k = Kinematics::new(n);
             c.kinematics(&q, &vec![0.0; n], &mut k);
             let (mut cc, mut ss) = (1.0f64, 0.0f64);
-            for i in 0..n {
-                let (sq, cq) = crate::trig::sin_cos(q[i]);
+            for (i, &qi) in q.iter().enumerate() {
+                let (sq, cq) = crate::trig::sin_cos(qi);
                 (cc, ss) = (cc * cq - ss * sq, ss * cq + cc * sq);
                 assert_eq!((k.cos[i].to_bits(), k.sin[i].to_bits()), (cc.to_bits(), ss.to_bits()), "n={n} i={i}");
             }

@@ -80,7 +80,7 @@ impl FitProblem {
         if n < 3 {
             return Err(InputError::new("observed.time_s", format!("need at least 3 frames, got {n}")));
         }
-        if observed.time_s.windows(2).any(|w| !(w[1] > w[0])) || observed.time_s.iter().any(|t| !t.is_finite()) {
+        if observed.time_s.iter().any(|t| !t.is_finite()) || observed.time_s.windows(2).any(|w| w[1] <= w[0]) {
             return Err(InputError::new("observed.time_s", "must be finite and strictly increasing"));
         }
         for (k, s) in observed.series.iter().enumerate() {

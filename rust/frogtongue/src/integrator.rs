@@ -34,19 +34,19 @@ impl Rk4 {
         f_end: &mut [f64],
     ) {
         let half = 0.5 * h;
-        for i in 0..y.len() {
-            self.tmp[i] = y[i] + half * f0[i];
+        for ((tmp, &yi), &fi) in self.tmp.iter_mut().zip(y.iter()).zip(f0) {
+            *tmp = yi + half * fi;
         }
         // Stages 2 and 3 share the time t + h/2, stage 4 and f_end the time t + h: the inputs
         // are looked up once per time (identical values, half the lookups).
         model.load_inputs(t + half, inputs, s);
         model.derivative_loaded(&self.tmp, s, &mut self.k2);
-        for i in 0..y.len() {
-            self.tmp[i] = y[i] + half * self.k2[i];
+        for ((tmp, &yi), &ki) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k2) {
+            *tmp = yi + half * ki;
         }
         model.derivative_loaded(&self.tmp, s, &mut self.k3);
-        for i in 0..y.len() {
-            self.tmp[i] = y[i] + h * self.k3[i];
+        for ((tmp, &yi), &ki) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k3) {
+            *tmp = yi + h * ki;
         }
         model.load_inputs(t + h, inputs, s);
         model.derivative_loaded(&self.tmp, s, &mut self.k4);

@@ -12,7 +12,7 @@ use crate::linalg::F2;
 const PIO2_1: f64 = 1.5707963267341256; // first 33 bits of π/2
 const PIO2_2: f64 = 6.077100506303966e-11; // next 33 bits
 const PIO2_3: f64 = 2.0222662487959506e-21; // the rest
-const TWO_OVER_PI: f64 = 0.6366197723675814;
+const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 const LIMIT: f64 = 1e5;
 const ROUNDER: f64 = 6755399441055744.0; // 1.5 * 2^52
 
@@ -38,7 +38,7 @@ const C18: f64 = -1.0 / 6402373705728000.0;
 /// `(sin x, cos x)`.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= LIMIT) {
+    if x.is_nan() || x.abs() > LIMIT {
         return x.sin_cos();
     }
     // Round to the nearest integer by the 1.5·2⁵² trick (baseline x86-64 has no rounding
@@ -72,7 +72,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 #[inline(always)]
 pub fn sin_cos2(x: F2) -> (F2, F2) {
     let [x0, x1] = x.to_array();
-    if !(x0.abs() <= LIMIT && x1.abs() <= LIMIT) {
+    if x0.is_nan() || x1.is_nan() || x0.abs() > LIMIT || x1.abs() > LIMIT {
         let ((s0, c0), (s1, c1)) = (sin_cos(x0), sin_cos(x1));
         return (F2::new(s0, s1), F2::new(c0, c1));
     }
