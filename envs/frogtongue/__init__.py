@@ -15,7 +15,8 @@ from . import units
 from . import emg
 from ._native import __version__ as _native_version
 from . import metrics
-from .errors import FrogtongueError, InputError, ParameterError, SimulationDiverged, TrialFormatError
+from .errors import (FrogtongueError, InputError, InternalError, ParameterError, SimulationDiverged,
+                     TrialFormatError)
 from .plant import PRESETS, Plant
 from .result import SimulationResult
 from .trial import Trial, load_trial, load_trials, write_trial
@@ -33,6 +34,7 @@ __all__ = [
     "ParameterError",
     "InputError",
     "SimulationDiverged",
+    "InternalError",
     "units",
     "emg",
     "__version__",

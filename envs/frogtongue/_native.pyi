@@ -6,6 +6,9 @@ import numpy.typing as npt
 
 __version__: str
 
+# Test-only: panics inside the binding's guards (tests/test_ffi_safety.py). Not part of the API.
+def _panic_for_tests(where_: str) -> None: ...
+
 class NativePlant:
     @staticmethod
     def preset(name: str) -> NativePlant: ...

@@ -8,6 +8,7 @@ __all__ = [
     "InputError",
     "SimulationDiverged",
     "TrialFormatError",
+    "InternalError",
 ]
 
 
@@ -61,3 +62,9 @@ class TrialFormatError(FrogtongueError, ValueError):
 
     def __reduce__(self):
         return (type(self), (self.reason, self.file, self.column, self.row))
+
+
+class InternalError(FrogtongueError, RuntimeError):
+    """A bug in the native core: a Rust panic, caught at the binding and reported here instead of
+    aborting the interpreter or raising pyo3's ``PanicException`` (a ``BaseException``). The
+    message says where it happened; please report it."""

@@ -1,26 +1,15 @@
 //! `frogtongue._native` EMG functions: Butterworth design, zero-phase filtering and the EMG
 //! pipeline of `frogtongue::emg`. Private interface: `frogtongue.emg` validates the arguments'
 //! types and shapes and calls these. Inputs are copied into Rust, the GIL is released while
-//! filtering, core errors become `frogtongue.errors.InputError` and panics `FrogtongueError`.
-
-use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+//! filtering, core errors become `frogtongue.errors.InputError` and panics `InternalError`.
 
 use frogtongue::emg::{self, BandType, EmgOptions};
-use frogtongue::{Error, InputError};
+use frogtongue::InputError;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::guarded;
-
-/// Run `f` without the GIL; its error or panic is reported through `guarded`.
-fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, InputError> + Send) -> PyResult<T> {
-    let out = py.detach(|| catch_unwind(AssertUnwindSafe(f)));
-    guarded(py, || match out {
-        Ok(r) => r.map_err(Error::from),
-        Err(panic) => resume_unwind(panic),
-    })
-}
+use crate::{detached, guarded};
 
 fn to_vec(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
     a.as_slice().map(|s| s.to_vec()).unwrap_or_else(|_| a.as_array().to_vec())
@@ -90,7 +79,7 @@ fn emg_filtfilt<'py>(
     x: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let (b, a, x) = (to_vec(&b), to_vec(&a), to_vec(&x));
-    Ok(detached(py, || emg::filtfilt(&b, &a, &x))?.into_pyarray(py))
+    Ok(detached(py, "emg_filtfilt", || emg::filtfilt(&b, &a, &x))?.into_pyarray(py))
 }
 
 /// `scipy.signal.sosfiltfilt(sos, x)` with its defaults.
@@ -102,7 +91,7 @@ fn emg_sosfiltfilt<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let sos = guarded(py, || Ok(sos_arg(&sos)?))?;
     let x = to_vec(&x);
-    Ok(detached(py, || emg::sosfiltfilt(&sos, &x))?.into_pyarray(py))
+    Ok(detached(py, "emg_sosfiltfilt", || emg::sosfiltfilt(&sos, &x))?.into_pyarray(py))
 }
 
 /// The EMG pipeline; returns every stage in a dict.
@@ -135,7 +124,7 @@ fn emg_process<'py>(
             allow_silent,
         })
     })?;
-    let r = detached(py, || emg::process(&raw, rate_hz, &opts))?;
+    let r = detached(py, "emg_process", || emg::process(&raw, rate_hz, &opts))?;
     let out = PyDict::new(py);
     out.set_item("time_s", r.time_s.into_pyarray(py))?;
     out.set_item("bandpassed", r.bandpassed.into_pyarray(py))?;

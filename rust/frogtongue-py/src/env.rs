@@ -7,7 +7,6 @@
 //! released; the plants are stepped in parallel with rayon.
 
 use std::collections::HashMap;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use frogtongue::batch::{
     ActionMode, EnvBatch, EnvConfig, EnvState, EpisodeSpec, PreyTask, Reference, Task, TrackTask, ACTION_LEN,
@@ -17,7 +16,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::{guarded, py_exception, NativePlant};
+use crate::{detached, guarded, NativePlant};
 
 /// N plants with their observation, reward and termination computed in Rust.
 #[pyclass(module = "frogtongue._native")]
@@ -35,15 +34,6 @@ pub(crate) struct NativeEnvBatch {
 fn err(py: Python<'_>, e: impl Into<Error>) -> PyErr {
     let e: Error = e.into();
     guarded(py, move || Err::<(), Error>(e)).unwrap_err()
-}
-
-fn panic_err(py: Python<'_>, what: &str) -> PyErr {
-    py_exception(
-        py,
-        "FrogtongueError",
-        format!("internal error in the native environment core (please report): panic during {what}"),
-        &[],
-    )
 }
 
 fn take(weights: &mut HashMap<String, f64>, key: &str) -> Result<f64, InputError> {
@@ -270,20 +260,15 @@ impl NativeEnvBatch {
         let tr = trunc.as_slice_mut().map_err(bad)?;
         let inf = info.as_slice_mut().map_err(bad)?;
         let batch = &mut self.batch;
-        let result = py.detach(|| {
-            catch_unwind(AssertUnwindSafe(|| batch.step(a, if masked { Some(act) } else { None }, o, r, te, tr, inf)))
-        });
-        match result {
-            Ok(Ok(())) => Ok(()),
-            Ok(Err(e)) => Err(err(py, e)),
-            Err(_) => Err(panic_err(py, "step")),
-        }
+        detached(py, "step", || batch.step(a, if masked { Some(act) } else { None }, o, r, te, tr, inf))
     }
 
     /// A restorable snapshot of env `i` as JSON text (exact: floats round-trip).
     fn get_state(&self, py: Python<'_>, i: usize) -> PyResult<String> {
-        let st = guarded(py, || Ok(self.batch.get_state(i)?))?;
-        Ok(serde_json::to_string(&st).expect("the state always serializes"))
+        guarded(py, || {
+            let st = self.batch.get_state(i)?;
+            serde_json::to_string(&st).map_err(|e| InputError::new("state", e.to_string()).into())
+        })
     }
 
     /// Restore env `i` from [`get_state`] text (writes `obs[i]`).
@@ -314,7 +299,8 @@ impl NativeEnvBatch {
         if i >= self.batch.n_envs() {
             return Err(err(py, InputError::new("index", format!("env {i} out of range"))));
         }
-        let g = self.batch.geometry(i);
+        let batch = &mut self.batch;
+        let g = guarded(py, || Ok(batch.geometry(i)))?;
         let d = PyDict::new(py);
         d.set_item("joint_xy_m", g.joint_xy_m.iter().map(|p| p.to_vec()).collect::<Vec<_>>())?;
         let muscles = PyList::empty(py);

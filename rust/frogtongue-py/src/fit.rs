@@ -1,15 +1,13 @@
 //! Binding of the open-loop fitter (`frogtongue::fit`): Python builds the arrays, Rust runs the
 //! whole differential evolution with the GIL released, re-acquiring it only to report progress.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
-
 use frogtongue::actuation::{ExcitationSource, SampledSignal};
 use frogtongue::fit::{fit_de, DeOptions, Evaluation, FitProblem, Observed};
 use frogtongue::{Error, InputError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{guarded, py_exception, NativePlant};
+use crate::{detached, guarded, NativePlant};
 
 #[allow(clippy::too_many_arguments)]
 fn problem(
@@ -119,7 +117,7 @@ fn evaluate_open_loop<'py>(
         }
         Ok(())
     })
-    .and_then(|_| Ok(py.detach(|| p.evaluate(&x))))?;
+    .and_then(|_| detached(py, "evaluate_open_loop", || Ok::<_, Error>(p.evaluate(&x))))?;
     evaluation_dict(py, &e)
 }
 
@@ -165,36 +163,23 @@ fn fit_open_loop<'py>(
     })?;
     let opts = DeOptions { population, generations, seed, mutation, crossover };
     let mut callback_error: Option<PyErr> = None;
-    let outcome = py.detach(|| {
-        catch_unwind(AssertUnwindSafe(|| {
-            let mut report = |generation: usize, best: f64| -> bool {
-                let Some(cb) = &progress else { return true };
-                Python::attach(|py| match cb.call1(py, (generation, generations, best)) {
-                    Ok(_) => true,
-                    Err(e) => {
-                        callback_error = Some(e);
-                        false
-                    }
-                })
-            };
-            fit_de(&p, &lower, &upper, &opts, &mut report)
-        }))
+    let outcome = detached(py, "fit_open_loop", || {
+        let mut report = |generation: usize, best: f64| -> bool {
+            let Some(cb) = &progress else { return true };
+            Python::attach(|py| match cb.call1(py, (generation, generations, best)) {
+                Ok(_) => true,
+                Err(e) => {
+                    callback_error = Some(e);
+                    false
+                }
+            })
+        };
+        fit_de(&p, &lower, &upper, &opts, &mut report)
     });
     if let Some(e) = callback_error {
         return Err(e);
     }
-    let outcome = match outcome {
-        Ok(Ok(o)) => o,
-        Ok(Err(e)) => return Err(guarded(py, || Err::<(), Error>(e.into())).unwrap_err()),
-        Err(_) => {
-            return Err(py_exception(
-                py,
-                "FrogtongueError",
-                "internal error in the native fitter (please report)".into(),
-                &[],
-            ))
-        }
-    };
+    let outcome = outcome?;
     let d = evaluation_dict(py, &outcome.best)?;
     d.set_item("x", outcome.best_x.clone())?;
     d.set_item("history", outcome.history.clone())?;

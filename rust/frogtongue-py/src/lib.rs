@@ -2,8 +2,12 @@
 //!
 //! It only converts types and errors: inputs are copied into Rust first, the GIL is released
 //! for every rollout, every core error becomes one exception of the `frogtongue.errors` tree,
-//! and a panic (a bug) is caught and reported as `FrogtongueError`, never `PanicException`.
+//! and a panic (a bug) is caught and reported as `frogtongue.InternalError`, never pyo3's
+//! `PanicException` (a `BaseException`) and never an abort. Every call into the core goes through
+//! [`guarded`] (GIL held) or [`detached`] (GIL released); [`internal_error`] is the one place a
+//! panic becomes a Python exception.
 
+use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 mod emg;
@@ -68,24 +72,57 @@ fn input_error(py: Python<'_>, i: InputError) -> PyErr {
     py_exception(py, "InputError", i.to_string(), &[("argument", arg.into_pyobject(py).unwrap().into_any().unbind())])
 }
 
-/// Run `f` with panics caught: a panic is a bug and is reported as FrogtongueError.
+/// The one place a caught panic becomes a Python exception: `frogtongue.errors.InternalError`
+/// naming the binding call and the panic message.
+pub(crate) fn internal_error(py: Python<'_>, during: &str, panic: Box<dyn Any + Send>) -> PyErr {
+    let what = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    py_exception(
+        py,
+        "InternalError",
+        format!("internal error in the native core during {during} (please report): {what}"),
+        &[],
+    )
+}
+
+/// Run `f` with the GIL held and panics caught: a core error becomes its `frogtongue` exception,
+/// a panic (a bug) `InternalError`.
 pub(crate) fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> Result<T, Error>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(to_pyerr(py, e)),
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            Err(py_exception(
-                py,
-                "FrogtongueError",
-                format!("internal error in the native core (please report): {what}"),
-                &[],
-            ))
+        Err(panic) => Err(internal_error(py, "a native call", panic)),
+    }
+}
+
+/// Run `f` with the GIL released and panics caught (also those of rayon workers, which rayon
+/// re-raises on this thread), as [`guarded`] does.
+pub(crate) fn detached<T: Send, E: Into<Error> + Send>(
+    py: Python<'_>,
+    during: &str,
+    f: impl FnOnce() -> Result<T, E> + Send,
+) -> PyResult<T> {
+    match py.detach(|| catch_unwind(AssertUnwindSafe(f))) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(to_pyerr(py, e.into())),
+        Err(panic) => Err(internal_error(py, during, panic)),
+    }
+}
+
+/// Test-only (`tests/test_ffi_safety.py`): panic inside the binding's guards, so a test can check
+/// that a panic surfaces as `frogtongue.InternalError` and leaves the interpreter running.
+/// `where_` is `"guarded"` (GIL held) or `"detached"` (GIL released). Not part of the API.
+#[pyfunction]
+fn _panic_for_tests(py: Python<'_>, where_: &str) -> PyResult<()> {
+    match where_ {
+        "guarded" => guarded(py, || -> Result<(), Error> { panic!("deliberate test panic (guarded)") }),
+        "detached" => {
+            detached(py, "_panic_for_tests", || -> Result<(), Error> { panic!("deliberate test panic (detached)") })
         }
+        other => Err(input_error(py, InputError::new("where_", format!("unknown panic site {other:?}")))),
     }
 }
 
@@ -94,10 +131,13 @@ fn check_len(argument: &str, v: &[f64], n: usize) -> Result<(), Error> {
         return Err(InputError::new(argument, format!("expected {n} values, got {}", v.len())).into());
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(InputError::new(argument, format!("entry {i} is {}", v[i])).into());
+        return Err(InputError::new(argument, format!("entry {i} is {}; must be finite", v[i])).into());
     }
     Ok(())
 }
+
+/// One jaw pulse as `simulate` receives it: (onset_s, torque_n_m, duration_s or None, until_closed).
+type PulseTuple = (f64, f64, Option<f64>, bool);
 
 /// The native plant: an immutable validated model.
 #[pyclass(module = "frogtongue._native", frozen)]
@@ -127,12 +167,12 @@ impl NativePlant {
         frogtongue::params::PRESET_NAMES.to_vec()
     }
 
-    fn to_json_str(&self) -> String {
-        self.model.params.to_json_string()
+    fn to_json_str(&self, py: Python<'_>) -> PyResult<String> {
+        guarded(py, || Ok(self.model.params.to_json_string()))
     }
 
-    fn to_toml_str(&self) -> String {
-        self.model.params.to_toml_string()
+    fn to_toml_str(&self, py: Python<'_>) -> PyResult<String> {
+        guarded(py, || Ok(self.model.params.to_toml_string()))
     }
 
     #[getter]
@@ -236,29 +276,17 @@ impl NativePlant {
         opts.output_rate_hz = output_rate_hz;
         guarded(py, || Ok(opts.validate()?))?;
         let y0 = model.initial_state();
-        let out = py.detach(|| {
-            catch_unwind(AssertUnwindSafe(|| {
-                (0..repeats)
-                    .map(|_| {
-                        let start = std::time::Instant::now();
-                        let mut inputs = OpenLoop::default_strike(&model.params);
-                        let traj = simulate(model, &mut inputs, &y0, &opts);
-                        let dt = start.elapsed().as_secs_f64();
-                        traj.map(|_| dt)
-                    })
-                    .collect::<Result<Vec<f64>, SimulationError>>()
-            }))
-        });
-        match out {
-            Ok(Ok(v)) => Ok(v),
-            Ok(Err(e)) => Err(to_pyerr(py, e.into())),
-            Err(_) => Err(py_exception(
-                py,
-                "FrogtongueError",
-                "internal error in the native core (please report)".into(),
-                &[],
-            )),
-        }
+        detached(py, "time_default_rollouts", || {
+            (0..repeats)
+                .map(|_| {
+                    let start = std::time::Instant::now();
+                    let mut inputs = OpenLoop::default_strike(&model.params);
+                    let traj = simulate(model, &mut inputs, &y0, &opts);
+                    let dt = start.elapsed().as_secs_f64();
+                    traj.map(|_| dt)
+                })
+                .collect::<Result<Vec<f64>, SimulationError>>()
+        })
     }
 
     /// The full open-loop rollout (GIL released). Private interface: `frogtongue.Plant.simulate`
@@ -284,7 +312,7 @@ impl NativePlant {
         output_rate_hz: f64,
         max_speed_rad_s: f64,
         initial_state: Option<Vec<f64>>,
-        pulses: Option<Vec<(f64, f64, Option<f64>, bool)>>,
+        pulses: Option<Vec<PulseTuple>>,
         jaw_torque: Option<PyReadonlyArray1<'py, f64>>,
         jaw_torque_rate_hz: f64,
         jaw_torque_start_s: f64,
@@ -401,19 +429,7 @@ impl NativePlant {
             Ok((inputs, opts, y0))
         })?;
         let (mut inputs, opts, y0) = prepared;
-        let result = py.detach(|| catch_unwind(AssertUnwindSafe(|| simulate(model, &mut inputs, &y0, &opts))));
-        let traj = match result {
-            Ok(Ok(t)) => t,
-            Ok(Err(e)) => return Err(to_pyerr(py, e.into())),
-            Err(_) => {
-                return Err(py_exception(
-                    py,
-                    "FrogtongueError",
-                    "internal error in the native core (please report): panic during simulate".into(),
-                    &[],
-                ))
-            }
-        };
+        let traj = detached(py, "simulate", || simulate(model, &mut inputs, &y0, &opts))?;
         let out = PyDict::new(py);
         let n_samples = traj.len();
         for (name, shape, data) in traj.columns() {
@@ -429,6 +445,7 @@ impl NativePlant {
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativePlant>()?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     emg::register(m)?;
     env::register(m)?;
     fit::register(m)?;
