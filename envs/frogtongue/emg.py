@@ -25,14 +25,12 @@ whose ``argument`` names it.
 
 from __future__ import annotations
 
-import math
-import numbers
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, Optional, Sequence, Union
 
 import numpy as np
 
-from . import _native
+from . import _checks, _native
 from .errors import InputError
 
 __all__ = [
@@ -67,49 +65,20 @@ ArrayLike = Union[Sequence[float], np.ndarray]
 
 
 def _array(name: str, value: Any, ndim: int) -> np.ndarray:
-    if value is None or isinstance(value, (str, bytes)):
-        raise InputError(f"{name}: expected an array of numbers, got {value!r}")
-    arr = np.asarray(value)
-    if np.iscomplexobj(arr):
-        raise InputError(f"{name}: expected real numbers, got dtype {arr.dtype}")
-    try:
-        arr = np.asarray(arr, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name}: cannot be read as numbers ({exc})") from None
-    if arr.ndim != ndim:
-        raise InputError(f"{name}: expected a {ndim}-D array, got shape {arr.shape}")
-    if arr.size == 0:
-        raise InputError(f"{name}: is empty")
-    return np.ascontiguousarray(arr)
+    return _checks.array(name, value, ndim=ndim)
 
 
-def _number(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
-        raise InputError(f"{name}: expected a real number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InputError(f"{name}: must be finite, got {v}")
-    return v
+_number = _checks.number
 
 
 def _order(name: str, value: Any) -> int:
-    if isinstance(value, bool):
-        raise InputError(f"{name}: expected an integer >= 1, got {value!r}")
-    if isinstance(value, (numbers.Integral, np.integer)):
-        n = int(value)
-    elif isinstance(value, (numbers.Real, np.floating)) and float(value).is_integer():
-        n = int(value)
-    else:
-        raise InputError(f"{name}: expected an integer >= 1, got {value!r}")
-    if n < 1:
-        raise InputError(f"{name}: must be an integer >= 1, got {n}")
-    return n
+    return _checks.integer(name, value, minimum=1, whole_floats=True)
 
 
 def _cutoffs(value: Any) -> list:
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value.item()
-    if isinstance(value, numbers.Real):
+    if _checks.is_real(value):
         return [_number("cutoff_hz", value)]
     arr = _array("cutoff_hz", value, 1)
     if arr.size > 2:
@@ -119,7 +88,7 @@ def _cutoffs(value: Any) -> list:
 
 def _btype(value: Any) -> str:
     if not isinstance(value, str):
-        raise InputError(f"btype: expected a string such as 'lowpass', got {value!r}")
+        raise InputError(f"btype: expected a string such as 'lowpass', got {_checks.plain(value)}")
     return value
 
 
@@ -325,23 +294,20 @@ def process(
     raw_arr = _array("raw", raw, 1)
     rate = _number("rate_hz", rate_hz)
     start = _number("start_s", start_s)
-    if isinstance(band_hz, (str, bytes)) or not hasattr(band_hz, "__len__") or len(band_hz) != 2:
-        raise InputError(f"band_hz: expected a (low, high) pair in Hz, got {band_hz!r}")
-    band = (_number("band_hz", band_hz[0]), _number("band_hz", band_hz[1]))
+    band_lo, band_hi = _checks.pair("band_hz", band_hz, "a (low, high) pair in Hz")
+    band = (_number("band_hz", band_lo), _number("band_hz", band_hi))
     low = _number("lowpass_hz", lowpass_hz)
-    if isinstance(baseline_window_s, (numbers.Real, np.floating, np.integer)) and not isinstance(baseline_window_s, bool):
+    if _checks.is_real(baseline_window_s):
         w = _number("baseline_window_s", baseline_window_s)
         if w <= 0:
-            raise InputError(f"baseline_window_s: a window length must be > 0, got {w}")
+            raise InputError(f"baseline_window_s: a window length must be > 0, got {_checks.plain(w)}")
         window = (start, start + w)
-    elif hasattr(baseline_window_s, "__len__") and not isinstance(baseline_window_s, (str, bytes)) \
-            and len(baseline_window_s) == 2:
-        window = (_number("baseline_window_s", baseline_window_s[0]), _number("baseline_window_s", baseline_window_s[1]))
     else:
-        raise InputError(f"baseline_window_s: expected a length (s) or a (t0, t1) pair, got {baseline_window_s!r}")
+        t0, t1 = _checks.pair("baseline_window_s", baseline_window_s, "a length (s) or a (t0, t1) pair")
+        window = (_number("baseline_window_s", t0), _number("baseline_window_s", t1))
     out_rate = None if out_rate_hz is None else _number("out_rate_hz", out_rate_hz)
     if on_silent not in ("zero", "raise"):
-        raise InputError(f"on_silent: must be 'zero' or 'raise', got {on_silent!r}")
+        raise InputError(f"on_silent: must be 'zero' or 'raise', got {_checks.plain(on_silent)}")
     n_band = _order("band_order", band_order)
     n_low = _order("lowpass_order", lowpass_order)
 

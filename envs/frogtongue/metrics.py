@@ -15,6 +15,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from . import _checks
 from .errors import InputError
 
 __all__ = ["r2", "rmse", "compare", "SERIES", "MIN_PAIRS"]
@@ -26,18 +27,8 @@ SERIES = ("gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y")
 
 
 def _pairs(simulated: Any, observed: Any) -> tuple:
-    arrays = []
-    for name, value in (("simulated", simulated), ("observed", observed)):
-        try:
-            arr = np.asarray(value, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{name}: cannot be read as numbers ({exc})") from None
-        if arr.ndim != 1:
-            raise InputError(f"{name}: expected a 1-D array, got shape {arr.shape}")
-        if np.isinf(arr).any():
-            raise InputError(f"{name}: entry {int(np.flatnonzero(np.isinf(arr))[0])} is infinite")
-        arrays.append(arr)
-    s, o = arrays
+    s, o = (_checks.array(name, value, ndim=1, allow_nan=True, allow_empty=True)
+            for name, value in (("simulated", simulated), ("observed", observed)))
     if s.size != o.size:
         raise InputError(f"observed: length {o.size} differs from simulated's {s.size}")
     keep = ~(np.isnan(s) | np.isnan(o))
@@ -57,7 +48,7 @@ def r2(simulated: Any, observed: Any) -> float:
     s, o = _pairs(simulated, observed)
     for name, x in (("simulated", s), ("observed", o)):
         if np.ptp(x) == 0.0:
-            raise InputError(f"{name}: constant series over the valid pairs (value {x[0]!r}); "
+            raise InputError(f"{name}: constant series over the valid pairs (value {_checks.plain(x[0])}); "
                              "r² is undefined for zero variance")
     ds, do = s - s.mean(), o - o.mean()
     sso, sss, soo = float(ds @ do), float(ds @ ds), float(do @ do)

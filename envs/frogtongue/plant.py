@@ -10,14 +10,13 @@ mouth. See ``docs/model.md`` for every equation.
 from __future__ import annotations
 
 import json
-import math
 import os
 from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from . import _native
-from .errors import InputError
+from . import _checks, _native
+from .errors import InputError, ParameterError
 from .result import SimulationResult
 
 __all__ = ["Plant", "PRESETS"]
@@ -28,30 +27,10 @@ ArrayLike = Union[Sequence[float], np.ndarray]
 
 
 def _vector(name: str, value: Any, length: Optional[int] = None) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name}: cannot be read as numbers ({exc})") from None
-    if arr.ndim != 1:
-        raise InputError(f"{name}: expected a 1-D array, got shape {arr.shape}")
-    if arr.size == 0:
-        raise InputError(f"{name}: is empty")
-    if length is not None and arr.size != length:
-        raise InputError(f"{name}: expected {length} values, got {arr.size}")
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
-        raise InputError(f"{name}: entry {bad[0]} is {arr[bad[0]]}")
-    return np.ascontiguousarray(arr)
+    return _checks.array(name, value, ndim=1, length=length)
 
 
-def _number(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise InputError(f"{name}: must be finite, got {v}")
-    return v
+_number = _checks.number
 
 
 def _pulse_tuples(pulses: Any) -> list:
@@ -122,11 +101,16 @@ class Plant:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Plant":
         """Build from a dict of the parameter schema (the inverse of :meth:`to_dict`)."""
+        # JSON has no NaN or infinity: name the field here, before the native parser sees it.
+        bad = _checks.first_nonfinite(d)
+        if bad is not None:
+            field, value = bad
+            err = ParameterError(f"{field} = {_checks.plain(value)}: must be finite")
+            err.field = field
+            raise err
         try:
-            text = json.dumps(d, allow_nan=True)
-        except (TypeError, ValueError) as exc:
-            from .errors import ParameterError
-
+            text = json.dumps(d, allow_nan=False, default=_checks.to_builtin)
+        except (TypeError, ValueError, RecursionError) as exc:
             raise ParameterError(f"<dict>: not serializable as parameters ({exc})") from None
         return cls(_native.NativePlant.from_json_str(text))
 

@@ -35,7 +35,8 @@ import numpy as np
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from .envs._core import BatchDriver, prey_setup, track_setup
+from . import _checks
+from .envs._core import BatchDriver, check_action, prey_setup, track_setup
 from .errors import InputError
 
 __all__ = ["FrogtongueSB3VecEnv", "EnvView"]
@@ -120,8 +121,7 @@ class FrogtongueSB3VecEnv(VecEnv):
     def __init__(self, env_id: str = "frogtongue/TongueTrack-v0", num_envs: int = 1, *,
                  num_threads: Optional[int] = None, render_mode: Optional[str] = None,
                  render_width: int = 480, render_height: int = 360, **kwargs: Any) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise InputError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
+        num_envs = _checks.integer("num_envs", num_envs, minimum=1)
         if render_mode not in (None, "rgb_array"):
             raise InputError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
         setup, self._init_kwargs = _setup_for(env_id, kwargs)
@@ -148,10 +148,7 @@ class FrogtongueSB3VecEnv(VecEnv):
         return d.obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.asarray(actions, dtype=np.float32)
-        if a.shape != (self.num_envs, 3):
-            raise InputError(f"actions: expected shape ({self.num_envs}, 3), got {a.shape}")
-        self._actions[...] = a
+        self._actions[...] = check_action(actions, (self.num_envs, 3), "actions")
 
     def step_wait(self):
         d = self._driver

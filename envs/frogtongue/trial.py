@@ -55,6 +55,7 @@ from typing import Any, Mapping, Optional, Union
 
 import numpy as np
 
+from ._checks import plain
 from .errors import TrialFormatError
 
 __all__ = [
@@ -189,7 +190,7 @@ class Trial:
         for name in ("gape_rad", "jaw_tip_xy_m", "tongue_tip_xy_m", "upper_jaw_tip_xy_m", "prey_xy_m"):
             value = getattr(self, name)
             if value is not None and np.isinf(value).any():
-                raise TrialFormatError("infinite value (a gap is NaN)", kf, name,
+                raise TrialFormatError("infinite value; must be finite (a gap is NaN)", kf, name,
                                        int(np.argwhere(np.isinf(value))[0][0]) + 1)
 
         ef = EMG_CSV
@@ -214,7 +215,7 @@ class Trial:
             arr = _array(value, (self.emg_time_s.size,), ef, name)
             bad = np.flatnonzero(~np.isfinite(arr))
             if bad.size:
-                raise TrialFormatError(f"EMG value {arr[bad[0]]} (EMG may not have gaps)", ef, name,
+                raise TrialFormatError(f"EMG value {plain(arr[bad[0]])}; must be finite (EMG may not have gaps)", ef, name,
                                        int(bad[0]) + 1)
             emg[name] = arr
         self.emg = emg
@@ -299,7 +300,7 @@ def _array(value: Any, shape: tuple, file: str, column: str) -> np.ndarray:
 def _check_time(t: np.ndarray, file: str, column: str) -> None:
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise TrialFormatError(f"time is {t[bad[0]]} (time may never be missing)", file, column, int(bad[0]) + 1)
+        raise TrialFormatError(f"time is {plain(t[bad[0]])}; must be finite (time may never be missing)", file, column, int(bad[0]) + 1)
     if t.size < 2:
         raise TrialFormatError(f"need at least 2 rows, got {t.size}", file, column)
     steps = np.diff(t)
@@ -307,7 +308,7 @@ def _check_time(t: np.ndarray, file: str, column: str) -> None:
     if bad.size:
         i = int(bad[0]) + 1
         what = "duplicated" if steps[bad[0]] == 0 else "decreasing"
-        raise TrialFormatError(f"{what} time {t[i]!r} after {t[i - 1]!r} (time must strictly increase)",
+        raise TrialFormatError(f"{what} time {plain(t[i])} after {plain(t[i - 1])} (time must strictly increase)",
                                file, column, i + 1)
 
 
@@ -324,10 +325,15 @@ def _check_rate(t: np.ndarray, rate_hz: Optional[float], file: str, column: str,
 def _positive(meta: Mapping, key: str, file: str) -> float:
     v = meta[key]
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise TrialFormatError(f"expected a number, got {v!r}", file, key)
-    v = float(v)
-    if not (math.isfinite(v) and v > 0):
-        raise TrialFormatError(f"must be a positive finite number, got {v!r}", file, key)
+        raise TrialFormatError(f"expected a number, got {plain(v)}", file, key)
+    try:
+        v = float(v)
+    except OverflowError:  # a TOML integer beyond the float range
+        raise TrialFormatError(f"must be finite, got {plain(v)}", file, key) from None
+    if not math.isfinite(v):
+        raise TrialFormatError(f"must be finite, got {plain(v)}", file, key)
+    if not v > 0:
+        raise TrialFormatError(f"must be a positive number, got {plain(v)}", file, key)
     return v
 
 
@@ -424,8 +430,12 @@ def _parse_column(rows: list, j: int, file: str, column: str, allow_gaps: bool) 
             out[i] = np.nan
         elif _NUMBER.fullmatch(cell):
             out[i] = float(cell)
+            if math.isinf(out[i]):
+                raise TrialFormatError(f"{cell!r} is beyond the float range; must be finite", file, column, row_no)
         else:
-            hint = " (a missing value is an empty cell)" if cell.lower().lstrip("+-") in ("nan", "inf", "infinity", "na", "null") else ""
+            word = cell.lower().lstrip("+-")
+            hint = (" (must be finite; a missing value is an empty cell)" if word in ("nan", "inf", "infinity")
+                    else " (a missing value is an empty cell)" if word in ("na", "null") else "")
             raise TrialFormatError(f"unparsable number {cell!r}{hint}", file, column, row_no)
     return out
 

@@ -19,7 +19,7 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from .. import _native
+from .. import _checks, _native
 from ..errors import InputError
 from ..plant import PRESETS, Plant
 from ..trial import Trial, load_trial, load_trials
@@ -34,43 +34,17 @@ BOOL_INFO = ("diverged", "is_success")
 REFERENCE_SERIES = ("gape_rad", "jaw_tip_x_m", "jaw_tip_y_m", "tongue_tip_x_m", "tongue_tip_y_m")
 
 
-def number(name: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise InputError(f"{name}: must be finite, got {v}")
-    if positive and v <= 0:
-        raise InputError(f"{name}: must be > 0, got {v}")
-    if nonneg and v < 0:
-        raise InputError(f"{name}: must be >= 0, got {v}")
-    return v
-
-
-def value_range(name: str, value: Any, *, positive: bool = False) -> tuple:
-    try:
-        lo, hi = value
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a (low, high) pair, got {value!r}") from None
-    lo, hi = number(f"{name}[0]", lo), number(f"{name}[1]", hi)
-    if lo > hi:
-        raise InputError(f"{name}: low {lo} > high {hi}")
-    if positive and lo <= 0:
-        raise InputError(f"{name}: must be > 0, got {(lo, hi)}")
-    return (lo, hi)
+number = _checks.number
+value_range = _checks.value_range
 
 
 def excitation_bounds(value: Any) -> tuple:
     """``max_excitation``: a (GG, HG) pair, each in (0, 1]."""
-    try:
-        gg, hg = value
-    except (TypeError, ValueError):
-        raise InputError(f"max_excitation: expected a (GG, HG) pair, got {value!r}") from None
+    gg, hg = _checks.pair("max_excitation", value, "a (GG, HG) pair")
     out = (number("max_excitation[0]", gg), number("max_excitation[1]", hg))
     for j, v in enumerate(out):
         if not 0.0 < v <= 1.0:
-            raise InputError(f"max_excitation[{j}]: must be in (0, 1], got {v}")
+            raise InputError(f"max_excitation[{j}]: must be in (0, 1], got {_checks.plain(v)}")
     return out
 
 
@@ -205,14 +179,12 @@ class EnvSetup:
 
 def _common(kw: dict) -> dict:
     dt = number("control_dt_s", kw["control_dt_s"], positive=True)
-    sub = kw["physics_substeps"]
-    if isinstance(sub, bool) or not isinstance(sub, (int, np.integer)) or sub < 1:
-        raise InputError(f"physics_substeps: expected an integer >= 1, got {sub!r}")
+    sub = _checks.integer("physics_substeps", kw["physics_substeps"], minimum=1)
     mode = kw["action_mode"]
     if mode not in ("normalized", "raw"):
-        raise InputError(f"action_mode: must be 'normalized' or 'raw', got {mode!r}")
+        raise InputError(f"action_mode: must be 'normalized' or 'raw', got {_checks.plain(mode)}")
     return dict(
-        control_dt_s=dt, physics_substeps=int(sub), action_mode=mode,
+        control_dt_s=dt, physics_substeps=sub, action_mode=mode,
         max_jaw_torque_n_m=number("max_jaw_torque_n_m", kw["max_jaw_torque_n_m"], positive=True),
         max_excitation=excitation_bounds(kw["max_excitation"]),
         max_speed_rad_s=number("max_speed_rad_s", kw["max_speed_rad_s"], positive=True),
@@ -467,8 +439,14 @@ def add_info(infos: dict, info: Mapping, i: int, num_envs: int) -> dict:
     return infos
 
 
-def check_action(action: Any, shape: tuple) -> np.ndarray:
-    a = np.asarray(action, dtype=np.float32)
+def check_action(action: Any, shape: tuple, name: str = "action") -> np.ndarray:
+    """An action (batch) as float32 of ``shape``; values are left to the native step (it clips
+    them to the box and refuses NaN, naming the entry)."""
+    try:
+        with np.errstate(over="ignore"):  # a float64 beyond float32 becomes ±inf, which clips
+            a = np.asarray(action, dtype=np.float32)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InputError(f"{name}: cannot be read as float32 numbers ({exc})") from None
     if a.shape != shape:
-        raise InputError(f"action: expected shape {shape}, got {a.shape}")
+        raise InputError(f"{name}: expected shape {shape}, got {a.shape}")
     return a

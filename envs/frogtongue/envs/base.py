@@ -8,6 +8,7 @@ from typing import Optional
 import gymnasium as gym
 import numpy as np
 
+from .. import _checks
 from ..errors import InputError
 from ._core import BatchDriver, EnvSetup, check_action
 
@@ -28,8 +29,8 @@ class FrogtongueEnv(gym.Env):
             raise InputError(f"render_mode: must be None or one of {self.metadata['render_modes']}, got {render_mode!r} "
                              "(human rendering: gymnasium.make(..., render_mode='human') wraps rgb_array frames)")
         for name, v in (("render_width", render_width), ("render_height", render_height)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 16 <= v <= 4096:
-                raise InputError(f"{name}: expected an integer in [16, 4096], got {v!r}")
+            if _checks.integer(name, v, minimum=16) > 4096:
+                raise InputError(f"{name}: expected an integer in [16, 4096], got {v}")
         self._init_kwargs = dict(init_kwargs, render_mode=render_mode, render_width=render_width,
                                  render_height=render_height)
         self._setup = setup

@@ -26,8 +26,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .. import _checks
 from ..errors import InputError
-from ._core import BatchDriver, EnvSetup, add_info, prey_setup, track_setup
+from ._core import BatchDriver, EnvSetup, add_info, check_action, prey_setup, track_setup
 
 __all__ = ["FrogtongueVectorEnv", "TongueTrackVectorEnv", "PreyStrikeVectorEnv"]
 
@@ -40,10 +41,9 @@ class FrogtongueVectorEnv(VectorEnv):
     def __init__(self, setup: EnvSetup, init_kwargs: dict, num_envs: int, *, copy: bool = True,
                  num_threads: Optional[int] = None, render_mode: Optional[str] = None,
                  render_width: int = 480, render_height: int = 360) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise InputError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
-        if num_threads is not None and (not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
-            raise InputError(f"num_threads: expected None or an integer >= 1, got {num_threads!r}")
+        num_envs = _checks.integer("num_envs", num_envs, minimum=1)
+        if num_threads is not None:
+            num_threads = _checks.integer("num_threads", num_threads, minimum=1)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InputError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
         self._init_kwargs = dict(init_kwargs)
@@ -100,9 +100,7 @@ class FrogtongueVectorEnv(VectorEnv):
 
     def step(self, actions):
         d = self._driver
-        a = np.asarray(actions, dtype=np.float32)
-        if a.shape != (self.num_envs, 3):
-            raise InputError(f"actions: expected shape ({self.num_envs}, 3), got {a.shape}")
+        a = check_action(actions, (self.num_envs, 3), "actions")
         if not d.was_reset.all():
             raise RuntimeError("reset() must be called before step()")
         self._act[...] = a

@@ -45,7 +45,7 @@ impl SampledSignal {
             return Err(InputError::new(argument, format!("start time must be finite, got {start_s}")));
         }
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(InputError::new(argument, format!("sample {i} is {}", values[i])));
+            return Err(InputError::new(argument, format!("sample {i} is {}; must be finite", values[i])));
         }
         Ok(Self { start_s, rate_hz, values })
     }

@@ -595,7 +595,7 @@ impl EnvBatch {
                 return Err(InputError::new(name, format!("expected {len} values or none, got {}", v.len())));
             }
             if let Some(j) = v.iter().position(|x| !x.is_finite() || (positive && *x <= 0.0)) {
-                let what = if positive { "> 0 and finite" } else { "finite" };
+                let what = if positive && v[j].is_finite() { "> 0" } else { "finite" };
                 return Err(InputError::new(name, format!("entry {j} is {}; must be {what}", v[j])));
             }
             Ok(())
@@ -707,7 +707,7 @@ impl EnvBatch {
             .into());
         }
         if let Some(j) = state.y.iter().position(|v| !v.is_finite()) {
-            return Err(InputError::new("state", format!("y[{j}] is {}", state.y[j])).into());
+            return Err(InputError::new("state", format!("y[{j}] is {}; must be finite", state.y[j])).into());
         }
         self.check_speeds(&state.y, model.n_segments())?;
         let per_step = self.cfg.n_substeps as u64;

@@ -472,7 +472,7 @@ fn check_finite(argument: &str, v: &[f64]) -> Result<(), InputError> {
         return Err(InputError::new(argument, "is empty"));
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(InputError::new(argument, format!("entry {i} is {}", v[i])));
+        return Err(InputError::new(argument, format!("entry {i} is {}; must be finite", v[i])));
     }
     Ok(())
 }
@@ -655,7 +655,7 @@ fn check_sos(sos: &[[f64; 6]]) -> Result<(), InputError> {
     }
     for (s, row) in sos.iter().enumerate() {
         if let Some(k) = row.iter().position(|v| !v.is_finite()) {
-            return Err(InputError::new("sos", format!("sos[{s}][{k}] is {}", row[k])));
+            return Err(InputError::new("sos", format!("sos[{s}][{k}] is {}; must be finite", row[k])));
         }
         if row[3] != 1.0 {
             return Err(InputError::new("sos", format!("sos[{s}][3] must be 1 (normalized sections), got {}", row[3])));

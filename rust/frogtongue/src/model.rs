@@ -111,7 +111,7 @@ impl Model {
             ));
         }
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-            return Err(InputError::new(argument, format!("entry {i} is {}", y[i])));
+            return Err(InputError::new(argument, format!("entry {i} is {}; must be finite", y[i])));
         }
         let n2 = 2 * self.n_segments();
         for (j, m) in self.muscles.iter().enumerate() {

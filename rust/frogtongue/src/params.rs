@@ -424,10 +424,18 @@ impl PlantParams {
     }
 
     /// Parse and validate JSON text (the dict round trip from Python goes through JSON).
+    /// Parse JSON (the `Plant.from_dict` path). Messages name the field path only: the text is
+    /// generated, so serde_json's "at line 1 column 273" would point at nothing the user wrote.
     pub fn from_json_str(text: &str) -> Result<Self, ParameterError> {
         let mut de = serde_json::Deserializer::from_str(text);
-        let params: Self = serde_path_to_error::deserialize(&mut de)
-            .map_err(|e| ParameterError::Syntax { field: e.path().to_string(), message: e.inner().to_string() })?;
+        let params: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let message = e.inner().to_string();
+            let message = match message.rfind(" at line ") {
+                Some(k) if message[k..].contains(" column ") => message[..k].to_string(),
+                _ => message,
+            };
+            ParameterError::Syntax { field: e.path().to_string(), message }
+        })?;
         params.validate()?;
         Ok(params)
     }
@@ -776,6 +784,8 @@ pub fn validate_pulse(prefix: &str, p: &PulseParams) -> Result<(), ParameterErro
     Ok(())
 }
 
+// Every parameter is a finite number: a NaN or an infinity is reported as "must be finite"
+// whatever the field's other bound, a finite value outside its range with that bound.
 fn finite(field: &str, v: f64) -> Result<(), ParameterError> {
     if v.is_finite() {
         Ok(())
@@ -785,19 +795,17 @@ fn finite(field: &str, v: f64) -> Result<(), ParameterError> {
 }
 
 fn positive(field: &str, v: f64) -> Result<(), ParameterError> {
-    if v.is_finite() && v > 0.0 {
+    finite(field, v)?;
+    if v > 0.0 {
         Ok(())
     } else {
-        Err(ParameterError::out_of_range(field, v, "> 0 and finite"))
+        Err(ParameterError::out_of_range(field, v, "> 0"))
     }
 }
 
 fn in_range(field: &str, v: f64, lo: f64, hi: f64, bound: &str, open_hi: bool) -> Result<(), ParameterError> {
-    let ok = !v.is_nan()
-        && v >= lo
-        && if open_hi { v < hi } else { v <= hi }
-        && (v.is_finite() || hi.is_infinite() && v < hi);
-    if ok {
+    finite(field, v)?;
+    if v >= lo && if open_hi { v < hi } else { v <= hi } {
         Ok(())
     } else {
         Err(ParameterError::out_of_range(field, v, bound))
