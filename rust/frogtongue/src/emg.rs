@@ -899,6 +899,9 @@ pub fn process(raw: &[f64], rate_hz: f64, opts: &EmgOptions) -> Result<EmgStages
     })
 }
 
+/// The most samples [`resample_linear`] produces.
+pub const MAX_RESAMPLED: usize = 50_000_000;
+
 /// Linear interpolation of the uniform series `v` (sample i at start_s + i/rate_hz) onto the
 /// clock t_k = k / out_rate_hz for every integer k with t_k inside the series' span.
 pub fn resample_linear(
@@ -925,6 +928,14 @@ pub fn resample_linear(
         return Err(InputError::new(
             "out_rate_hz",
             format!("the record ({start_s} to {t_end} s) holds no sample of the {out_rate_hz} Hz clock"),
+        ));
+    }
+    // As many samples as `simulate` may record (`SimOptions::validate`): beyond that the rates
+    // are nonsense, and the count would overflow or exhaust memory.
+    if k1 - k0 >= MAX_RESAMPLED as f64 {
+        return Err(InputError::new(
+            "out_rate_hz",
+            format!("{out_rate_hz} Hz over {start_s} to {t_end} s gives more than {MAX_RESAMPLED} samples"),
         ));
     }
     let count = (k1 - k0) as usize + 1;
