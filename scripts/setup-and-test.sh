@@ -1,8 +1,19 @@
 #!/usr/bin/env bash
-# Set everything up in ./.venv and run every test: the Rust core (cargo test, doc tests, and a
-# build of the criterion benches so they cannot rot) and the Python suite (pytest).
+# Set everything up in ./.venv and run every test and check: formatting and lints (cargo fmt,
+# clippy with warnings as errors, for the core and the binding), the Rust core (cargo test: unit,
+# property and doc tests, and a build of the criterion benches so they cannot rot), the Python
+# suite (pytest, property tests included) and the native module's stub against the built binding
+# (mypy.stubtest).
+#
+# Property-test budgets: CI runs the defaults (proptest: 64 cases per property; hypothesis: the
+# "ci" profile). For a long local run:
+#   PROPTEST_CASES=2000 FROGTONGUE_HYPOTHESIS_PROFILE=long bash scripts/setup-and-test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+echo "== cargo fmt --check"
+cargo fmt --all --check
+echo "== cargo clippy (core and binding, all targets, warnings are errors)"
+cargo clippy --locked --workspace --all-targets -- -D warnings
 echo "== cargo test (pure Rust core; no Python needed)"
 cargo test --locked
 cargo bench --locked --no-run -p frogtongue
@@ -13,3 +24,5 @@ python -m pip install --quiet --upgrade pip
 python -m pip install --quiet -e '.[test]'
 echo "== pytest"
 python -m pytest -q -p no:cacheprovider "$@"
+echo "== mypy.stubtest frogtongue._native (the .pyi matches the binding)"
+python -m mypy.stubtest frogtongue._native

@@ -1,14 +1,29 @@
 # Type stubs of the private native module (checked against the built module by tests).
-from typing import Optional, Sequence
+from typing import Optional, Sequence, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "NativePlant",
+    "NativeEnvBatch",
+    "_panic_for_tests",
+    "emg_butter",
+    "emg_butter_sos",
+    "emg_filtfilt",
+    "emg_sosfiltfilt",
+    "emg_process",
+    "env_batch_new",
+    "fit_open_loop",
+    "evaluate_open_loop",
+    "__version__",
+]
 __version__: str
 
 # Test-only: panics inside the binding's guards (tests/test_ffi_safety.py). Not part of the API.
 def _panic_for_tests(where_: str) -> None: ...
 
+@final
 class NativePlant:
     @staticmethod
     def preset(name: str) -> NativePlant: ...
@@ -124,6 +139,7 @@ def evaluate_open_loop(
 ) -> dict[str, object]: ...
 
 # Batched environments (frogtongue.envs builds the arguments; see rust/frogtongue-py/src/env.rs).
+@final
 class NativeEnvBatch:
     @property
     def num_envs(self) -> int: ...

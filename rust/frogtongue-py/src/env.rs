@@ -320,6 +320,7 @@ impl NativeEnvBatch {
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeEnvBatch>()?;
     m.add_function(wrap_pyfunction!(env_batch_new, m)?)?;
     Ok(())
 }
