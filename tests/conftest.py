@@ -23,3 +23,17 @@ def bare_chain_dict(gravity: bool):
 @pytest.fixture()
 def rng():
     return np.random.default_rng(20011)
+
+
+# Hypothesis budgets (tests/test_properties_*.py): "ci" (the default; what CI runs, a few seconds
+# per test) and "long" for local runs: FROGTONGUE_HYPOTHESIS_PROFILE=long python -m pytest tests/.
+# No example database in CI (nothing written to the checkout); the long profile keeps one.
+import os as _os
+
+from hypothesis import HealthCheck as _HealthCheck, settings as _settings
+
+_settings.register_profile("ci", max_examples=40, deadline=None, database=None, derandomize=False,
+                           suppress_health_check=[_HealthCheck.too_slow, _HealthCheck.data_too_large])
+_settings.register_profile("long", max_examples=2000, deadline=None,
+                           suppress_health_check=[_HealthCheck.too_slow, _HealthCheck.data_too_large])
+_settings.load_profile(_os.environ.get("FROGTONGUE_HYPOTHESIS_PROFILE", "ci"))
