@@ -10,9 +10,11 @@ batch of one, driven by the same code as the vector env.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Optional
@@ -250,12 +252,27 @@ def prey_setup(kw: dict) -> EnvSetup:
                     prey_distance_range_m=r, prey_angle_range_rad=phi, **c)
 
 
+def serialized(method):
+    """Run an env method under its driver's lock: one env used from several Python threads at
+    once then acts as if the calls came one after another (the native step releases the GIL, and
+    the shared buffers and episode bookkeeping must not interleave)."""
+
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with self._driver.lock:
+            return method(self, *args, **kwargs)
+
+    return locked
+
+
 class BatchDriver:
     """The native batch plus what Python adds: spaces, sampling at reset and the info dicts."""
 
     def __init__(self, setup: EnvSetup, num_envs: int, num_threads: Optional[int] = None) -> None:
         from gymnasium import spaces
 
+        #: Held by every public env call that touches the batch (:func:`serialized`).
+        self.lock = threading.RLock()
         self.setup = setup
         self.native = setup.native_batch(num_envs, num_threads)
         self.num_envs = int(num_envs)

@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import _checks
 from ..errors import InputError
-from ._core import BatchDriver, EnvSetup, check_action
+from ._core import BatchDriver, EnvSetup, check_action, serialized
 
 
 class FrogtongueEnv(gym.Env):
@@ -47,11 +47,13 @@ class FrogtongueEnv(gym.Env):
         self._driver.record_trails = render_mode is not None
 
     # -- the Gymnasium API -------------------------------------------------------------------
+    @serialized
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
         info = self._driver.reset_env(0, self.np_random, options)
         return self._obs[0].copy(), info
 
+    @serialized
     def step(self, action):
         if not self._driver.was_reset[0]:
             raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
@@ -62,6 +64,7 @@ class FrogtongueEnv(gym.Env):
         return (self._obs[0].copy(), float(self._driver.reward[0]), bool(self._driver.terminated[0]),
                 bool(self._driver.truncated[0]), info)
 
+    @serialized
     def render(self):
         if self.render_mode != "rgb_array":
             return None
@@ -100,6 +103,7 @@ class FrogtongueEnv(gym.Env):
             raise gym.error.ResetNeeded("the plant of an episode exists after env.reset()")
         return Plant(self._driver.native.episode_plant(0))
 
+    @serialized
     def get_state(self) -> dict:
         """A snapshot of the episode (plant state, step, what was drawn at reset) as plain data.
 
@@ -110,6 +114,7 @@ class FrogtongueEnv(gym.Env):
             raise gym.error.ResetNeeded("get_state() needs a reset environment")
         return self._driver.get_state(0)
 
+    @serialized
     def set_state(self, state: dict) -> np.ndarray:
         """Restore a :meth:`get_state` snapshot; returns the observation there."""
         self._driver.set_state(0, state)

@@ -28,7 +28,7 @@ from gymnasium.vector.utils import batch_space
 
 from .. import _checks
 from ..errors import InputError
-from ._core import BatchDriver, EnvSetup, add_info, check_action, prey_setup, track_setup
+from ._core import BatchDriver, EnvSetup, add_info, check_action, prey_setup, serialized, track_setup
 
 __all__ = ["FrogtongueVectorEnv", "TongueTrackVectorEnv", "PreyStrikeVectorEnv"]
 
@@ -66,6 +66,7 @@ class FrogtongueVectorEnv(VectorEnv):
         self._active = self._driver.active
 
     # -- the Gymnasium VectorEnv API ---------------------------------------------------------
+    @serialized
     def reset(self, *, seed: Any = None, options: Optional[dict] = None):
         super().reset(seed=seed if isinstance(seed, (int, np.integer)) else None)
         n = self.num_envs
@@ -98,6 +99,7 @@ class FrogtongueVectorEnv(VectorEnv):
         self._autoreset[mask] = False
         return self._out(self._driver.obs), infos
 
+    @serialized
     def step(self, actions):
         d = self._driver
         a = check_action(actions, (self.num_envs, 3), "actions")
@@ -134,6 +136,7 @@ class FrogtongueVectorEnv(VectorEnv):
         self._autoreset = d.terminated | d.truncated
         return (self._out(d.obs), d.reward.copy(), d.terminated.copy(), d.truncated.copy(), infos)
 
+    @serialized
     def render(self):
         if self.render_mode != "rgb_array":
             return None
@@ -154,10 +157,12 @@ class FrogtongueVectorEnv(VectorEnv):
     def reward_terms(self) -> tuple:
         return self._driver.reward_terms
 
+    @serialized
     def get_state(self, i: int) -> dict:
         """A snapshot of env ``i``'s episode (as the single env's ``get_state``)."""
         return self._driver.get_state(int(i))
 
+    @serialized
     def set_state(self, i: int, state: dict) -> np.ndarray:
         """Restore env ``i`` from a snapshot; returns its observation."""
         self._driver.set_state(int(i), state)
