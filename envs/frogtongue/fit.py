@@ -22,7 +22,7 @@ from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from . import _native
+from . import _checks, _native
 from .errors import InputError
 from .metrics import SERIES
 from .plant import Plant
@@ -96,7 +96,7 @@ def _observed(trial: Trial) -> tuple:
 def _resolve_bounds(bounds: Union[str, Mapping[str, Any]], muscles: Sequence[str]) -> tuple:
     if isinstance(bounds, str):
         if bounds not in ("paper", "wide"):
-            raise InputError(f"bounds: 'paper', 'wide' or a dict, got {bounds!r}")
+            raise InputError(f"bounds: 'paper', 'wide' or a dict, got {_checks.plain(bounds)}")
         b = dict(PAPER_BOUNDS if bounds == "paper" else WIDE_BOUNDS)
     else:
         b = dict(PAPER_BOUNDS)

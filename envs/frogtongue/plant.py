@@ -289,7 +289,7 @@ class Plant:
         if initial_state is not None:
             y0 = self._resolve_state(initial_state).tolist()
         if integrator not in ("rk4", "dopri5"):
-            raise InputError(f"integrator: must be 'rk4' or 'dopri5', got {integrator!r}")
+            raise InputError(f"integrator: must be 'rk4' or 'dopri5', got {_checks.plain(integrator)}")
         arrays = self._native.simulate(
             duration_s, start, _number("dt_s", dt_s), integrator, _number("rtol", rtol), _number("atol", atol),
             _number("output_rate_hz", output_rate_hz), _number("max_speed_rad_s", max_speed_rad_s),

@@ -123,7 +123,7 @@ class FrogtongueSB3VecEnv(VecEnv):
                  render_width: int = 480, render_height: int = 360, **kwargs: Any) -> None:
         num_envs = _checks.integer("num_envs", num_envs, minimum=1)
         if render_mode not in (None, "rgb_array"):
-            raise InputError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
+            raise InputError(f"render_mode: must be None or 'rgb_array', got {_checks.plain(render_mode)}")
         setup, self._init_kwargs = _setup_for(env_id, kwargs)
         self.env_id = env_id
         self._driver = BatchDriver(setup, int(num_envs), num_threads)

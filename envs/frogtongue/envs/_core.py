@@ -333,7 +333,7 @@ class BatchDriver:
             else:
                 ids = s.trial_ids
                 if choice not in ids:
-                    raise InputError(f"options['trial']: unknown trial {choice!r}; trials: {ids}")
+                    raise InputError(f"options['trial']: unknown trial {_checks.plain(choice)}; trials: {ids}")
                 ref = ids.index(choice)
             info["trial_id"] = s.trials[ref].id
         else:

@@ -26,7 +26,7 @@ class FrogtongueEnv(gym.Env):
     def __init__(self, setup: EnvSetup, init_kwargs: dict, render_mode: Optional[str],
                  render_width: int, render_height: int) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InputError(f"render_mode: must be None or one of {self.metadata['render_modes']}, got {render_mode!r} "
+            raise InputError(f"render_mode: must be None or one of {self.metadata['render_modes']}, got {_checks.plain(render_mode)} "
                              "(human rendering: gymnasium.make(..., render_mode='human') wraps rgb_array frames)")
         for name, v in (("render_width", render_width), ("render_height", render_height)):
             if _checks.integer(name, v, minimum=16) > 4096:

@@ -45,7 +45,7 @@ class FrogtongueVectorEnv(VectorEnv):
         if num_threads is not None:
             num_threads = _checks.integer("num_threads", num_threads, minimum=1)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InputError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
+            raise InputError(f"render_mode: must be None or 'rgb_array', got {_checks.plain(render_mode)}")
         self._init_kwargs = dict(init_kwargs)
         self._num_threads = None if num_threads is None else int(num_threads)
         self._setup = setup
