@@ -10,19 +10,21 @@
 #   PROPTEST_CASES=2000 FROGTONGUE_HYPOTHESIS_PROFILE=long bash scripts/setup-and-test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-echo "== cargo fmt --check"
+step() { echo "== [${SECONDS} s] $*"; }
+trap 'echo "== [${SECONDS} s] end (exit $?)"' EXIT
+step "cargo fmt --check"
 cargo fmt --all --check
-echo "== cargo clippy (core and binding, all targets, warnings are errors)"
+step "cargo clippy (core and binding, all targets, warnings are errors)"
 cargo clippy --locked --workspace --all-targets -- -D warnings
-echo "== cargo test (pure Rust core; no Python needed)"
+step "cargo test (pure Rust core; no Python needed)"
 cargo test --locked
 cargo bench --locked --no-run -p frogtongue
-echo "== Python environment"
+step "Python environment"
 python3 -m venv .venv
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip
 python -m pip install --quiet -e '.[test]'
-echo "== pytest"
+step "pytest"
 python -m pytest -q -p no:cacheprovider "$@"
-echo "== mypy.stubtest frogtongue._native (the .pyi matches the binding)"
+step "mypy.stubtest frogtongue._native (the .pyi matches the binding)"
 python -m mypy.stubtest frogtongue._native
