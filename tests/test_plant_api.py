@@ -190,7 +190,8 @@ def test_native_stub_lists_every_native_function():
     import frogtongue._native as native
 
     stub = (pathlib.Path(frogtongue.__file__).parent / "_native.pyi").read_text()
-    funcs = [n for n in dir(native) if not n.startswith("_") and callable(getattr(native, n)) and n != "NativePlant"]
+    funcs = [n for n in dir(native) if not n.startswith("_") and callable(getattr(native, n))]
     assert funcs, "the native module exports functions"
     for name in funcs:
-        assert f"def {name}(" in stub, f"{name} missing from _native.pyi"
+        kind = "class" if isinstance(getattr(native, name), type) else "def"
+        assert f"{kind} {name}" in stub, f"{name} missing from _native.pyi"
