@@ -15,7 +15,8 @@ from . import units
 from . import emg
 from ._native import __version__ as _native_version
 from . import metrics
-from .errors import FrogtongueError, InputError, ParameterError, SimulationDiverged, TrialFormatError
+from .errors import (FrogtongueError, InputError, InternalError, ParameterError, SimulationDiverged,
+                     TrialFormatError)
 from .plant import DEFAULT_FAMILY, FAMILIES, PRESETS, Plant, family_preset
 from .result import SimulationResult
 from .trial import Trial, load_trial, load_trials, write_trial
@@ -36,6 +37,7 @@ __all__ = [
     "ParameterError",
     "InputError",
     "SimulationDiverged",
+    "InternalError",
     "units",
     "emg",
     "__version__",

@@ -8,8 +8,9 @@ from typing import Optional
 import gymnasium as gym
 import numpy as np
 
+from .. import _checks
 from ..errors import InputError
-from ._core import BatchDriver, EnvSetup, check_action
+from ._core import BatchDriver, EnvSetup, check_action, serialized
 
 
 class FrogtongueEnv(gym.Env):
@@ -25,11 +26,11 @@ class FrogtongueEnv(gym.Env):
     def __init__(self, setup: EnvSetup, init_kwargs: dict, render_mode: Optional[str],
                  render_width: int, render_height: int) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InputError(f"render_mode: must be None or one of {self.metadata['render_modes']}, got {render_mode!r} "
+            raise InputError(f"render_mode: must be None or one of {self.metadata['render_modes']}, got {_checks.plain(render_mode)} "
                              "(human rendering: gymnasium.make(..., render_mode='human') wraps rgb_array frames)")
         for name, v in (("render_width", render_width), ("render_height", render_height)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 16 <= v <= 4096:
-                raise InputError(f"{name}: expected an integer in [16, 4096], got {v!r}")
+            if _checks.integer(name, v, minimum=16) > 4096:
+                raise InputError(f"{name}: expected an integer in [16, 4096], got {v}")
         self._init_kwargs = dict(init_kwargs, render_mode=render_mode, render_width=render_width,
                                  render_height=render_height)
         self._setup = setup
@@ -46,11 +47,13 @@ class FrogtongueEnv(gym.Env):
         self._driver.record_trails = render_mode is not None
 
     # -- the Gymnasium API -------------------------------------------------------------------
+    @serialized
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
         info = self._driver.reset_env(0, self.np_random, options)
         return self._obs[0].copy(), info
 
+    @serialized
     def step(self, action):
         if not self._driver.was_reset[0]:
             raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
@@ -61,6 +64,7 @@ class FrogtongueEnv(gym.Env):
         return (self._obs[0].copy(), float(self._driver.reward[0]), bool(self._driver.terminated[0]),
                 bool(self._driver.truncated[0]), info)
 
+    @serialized
     def render(self):
         if self.render_mode != "rgb_array":
             return None
@@ -99,6 +103,7 @@ class FrogtongueEnv(gym.Env):
             raise gym.error.ResetNeeded("the plant of an episode exists after env.reset()")
         return Plant(self._driver.native.episode_plant(0))
 
+    @serialized
     def get_state(self) -> dict:
         """A snapshot of the episode (plant state, step, what was drawn at reset) as plain data.
 
@@ -109,6 +114,7 @@ class FrogtongueEnv(gym.Env):
             raise gym.error.ResetNeeded("get_state() needs a reset environment")
         return self._driver.get_state(0)
 
+    @serialized
     def set_state(self, state: dict) -> np.ndarray:
         """Restore a :meth:`get_state` snapshot; returns the observation there."""
         self._driver.set_state(0, state)
