@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import frogtongue
-from frogtongue.envs import PreyStrikeEnv, TongueTrackEnv
+from frogtongue.envs import PreyCaptureEnv, PreyStrikeEnv, TongueTrackEnv
 from frogtongue.envs._core import sector_box
 
 SECTIONS = ["Description", "Action Space", "Observation Space", "Rewards", "Starting State", "Episode End",
             "Arguments", "Version History"]
-CLASSES = [TongueTrackEnv, PreyStrikeEnv]
+CLASSES = [TongueTrackEnv, PreyStrikeEnv, PreyCaptureEnv]
 F32_MAX = float(np.finfo(np.float32).max)
 
 

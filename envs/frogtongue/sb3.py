@@ -36,7 +36,7 @@ from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from . import _checks
-from .envs._core import BatchDriver, check_action, prey_setup, track_setup
+from .envs._core import BatchDriver, capture_setup, check_action, prey_setup, track_setup
 from .errors import InputError
 
 __all__ = ["FrogtongueSB3VecEnv", "EnvView"]
@@ -59,6 +59,11 @@ def _setup_for(env_id: str, kwargs: dict):
     if "TongueTrack" in name:
         kw = _bind(TongueTrackEnv, kwargs)
         return track_setup(kw), kw
+    if "PreyCapture" in name:
+        from .envs.prey_capture import PreyCaptureEnv
+
+        kw = _bind(PreyCaptureEnv, kwargs)
+        return capture_setup(kw), kw
     kw = _bind(PreyStrikeEnv, kwargs)
     return prey_setup(kw), kw
 
@@ -120,7 +125,7 @@ class EnvView:
 class FrogtongueSB3VecEnv(VecEnv):
     """N frogtongue envs in one native batch, as an SB3 ``VecEnv`` (see the module docstring).
 
-    ``env_id`` is ``"frogtongue/TongueTrack-v0"`` or ``"frogtongue/PreyStrike-v0"``; the keyword
+    ``env_id`` is any registered ``frogtongue/`` id (``frogtongue.envs.ENV_IDS``); the keyword
     arguments are the single env's.
     """
 

@@ -5,7 +5,10 @@
 * ``frogtongue/TongueTrack-v1`` — track a reference strike (:class:`TongueTrackEnv`);
 * ``frogtongue/PreyStrike-v1`` — touch a prey at a random reachable point (:class:`PreyStrikeEnv`);
 
-both on the plant with a mouth (preset family ``litoria-caerulea``). The ``-v0`` ids are the same
+* ``frogtongue/PreyCapture-v0`` — catch a prey on the pad and bring it into the closed mouth
+  (:class:`PreyCaptureEnv`);
+
+all on the plant with a mouth (preset family ``litoria-caerulea``). The ``-v0`` ids are the same
 tasks on the 2001 model (``mallett-2001``), kept so results made with them stay reproducible.
 
 Each id's ``vector_entry_point`` is a native vector env (``gymnasium.make_vec(id, num_envs=N)``:
@@ -15,21 +18,24 @@ batch to stable-baselines3. ``docs/envs.md`` has the full description.
 
 from __future__ import annotations
 
+from .prey_capture import PreyCaptureEnv
 from .prey_strike import PreyStrikeEnv
 from .tongue_track import TongueTrackEnv
-from .vector import FrogtongueVectorEnv, PreyStrikeVectorEnv, TongueTrackVectorEnv
+from .vector import FrogtongueVectorEnv, PreyCaptureVectorEnv, PreyStrikeVectorEnv, TongueTrackVectorEnv
 
-__all__ = ["TongueTrackEnv", "PreyStrikeEnv", "FrogtongueVectorEnv", "TongueTrackVectorEnv",
-           "PreyStrikeVectorEnv", "register_envs", "ENV_IDS"]
+__all__ = ["TongueTrackEnv", "PreyStrikeEnv", "PreyCaptureEnv", "FrogtongueVectorEnv", "TongueTrackVectorEnv",
+           "PreyStrikeVectorEnv", "PreyCaptureVectorEnv", "register_envs", "ENV_IDS"]
 
 _TRACK = ("frogtongue.envs.tongue_track:TongueTrackEnv", "frogtongue.envs.vector:TongueTrackVectorEnv")
 _PREY = ("frogtongue.envs.prey_strike:PreyStrikeEnv", "frogtongue.envs.vector:PreyStrikeVectorEnv")
+_CAPTURE = ("frogtongue.envs.prey_capture:PreyCaptureEnv", "frogtongue.envs.vector:PreyCaptureVectorEnv")
 #: id -> (entry point, vector entry point, plant family)
 _REGISTRY = {
     "frogtongue/TongueTrack-v0": (*_TRACK, "mallett-2001"),
     "frogtongue/PreyStrike-v0": (*_PREY, "mallett-2001"),
     "frogtongue/TongueTrack-v1": (*_TRACK, "litoria-caerulea"),
     "frogtongue/PreyStrike-v1": (*_PREY, "litoria-caerulea"),
+    "frogtongue/PreyCapture-v0": (*_CAPTURE, "litoria-caerulea"),
 }
 ENV_IDS = tuple(_REGISTRY)
 

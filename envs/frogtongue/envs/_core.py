@@ -10,6 +10,7 @@ batch of one, driven by the same code as the vector env.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -22,7 +23,7 @@ from typing import Any, Mapping, Optional
 import numpy as np
 
 from .. import _checks, _native
-from ..errors import InputError
+from ..errors import InputError, ParameterError
 from ..plant import FAMILIES, PRESETS, Plant, family_preset
 from ..trial import Trial, load_trial, load_trials
 
@@ -31,7 +32,7 @@ UNBOUNDED = float(np.finfo(np.float32).max)
 #: The plant family of an env built directly (the registered ``-v0`` ids pass ``"mallett-2001"``).
 DEFAULT_PRESET = "litoria-caerulea"
 #: Info keys that hold flags (stored as 0/1 in the native info buffer).
-BOOL_INFO = ("diverged", "is_success")
+BOOL_INFO = ("diverged", "is_success", "adhered")
 #: The five reference series, in the native column order.
 REFERENCE_SERIES = ("gape_rad", "jaw_tip_x_m", "jaw_tip_y_m", "tongue_tip_x_m", "tongue_tip_y_m")
 
@@ -128,7 +129,7 @@ def sector_box(r_range: tuple, phi_range: tuple) -> tuple:
 class EnvSetup:
     """A validated environment configuration (everything but the batch size)."""
 
-    task: str  # "track" or "prey"
+    task: str  # "track", "prey" or "capture"
     plants: list  # Plant per base model
     control_dt_s: float
     physics_substeps: int
@@ -154,6 +155,8 @@ class EnvSetup:
     contact_radius_m: float = 0.0
     prey_distance_range_m: tuple = (0.0, 0.0)
     prey_angle_range_rad: tuple = (0.0, 0.0)
+    # capture
+    prey_mass_range_kg: tuple = (0.0, 0.0)
 
     @property
     def physics_dt_s(self) -> float:
@@ -161,7 +164,7 @@ class EnvSetup:
 
     @property
     def prey_box_m(self) -> tuple:
-        if self.task != "prey":
+        if self.task not in ("prey", "capture"):
             return (0.0, 0.0, 0.0, 0.0)
         return sector_box(self.prey_distance_range_m, self.prey_angle_range_rad)
 
@@ -261,6 +264,35 @@ def prey_setup(kw: dict) -> EnvSetup:
                     prey_distance_range_m=r, prey_angle_range_rad=phi, **c)
 
 
+#: Kleinteich & Gorb (2014, Sci. Rep. 4:5225): horned-frog tongues pull off at up to 1.4x the
+#: frog's body weight (notes/anatomy.md).
+PULL_OFF_BODY_WEIGHTS = 1.4
+STANDARD_GRAVITY_M_S2 = 9.80665
+
+
+def capture_setup(kw: dict) -> EnvSetup:
+    """The PreyCapture configuration from its constructor arguments."""
+    base = prey_setup(kw)
+    plant = base.plants[0]
+    if not plant.to_dict().get("bone"):
+        raise InputError(f"plant: PreyCapture needs a plant with a mouth; {plant.name!r} has no [[bone]] outlines")
+    frog_kg = plant.to_dict().get("body_mass_kg")
+    masses = value_range("prey_mass_range_kg", kw["prey_mass_range_kg"], positive=True)
+    if frog_kg is not None and masses[1] >= frog_kg:
+        raise ParameterError(f"prey_mass_range_kg = {masses[1]}: must be below the frog's body mass ({frog_kg} kg)")
+    if kw["pull_off_force_n"] is None:
+        if frog_kg is None:
+            raise InputError("pull_off_force_n: the plant has no body_mass_kg to derive it from; give it")
+        pull = PULL_OFF_BODY_WEIGHTS * frog_kg * STANDARD_GRAVITY_M_S2
+    else:
+        pull = number("pull_off_force_n", kw["pull_off_force_n"], positive=True)
+    weights = dict(base.weights)
+    weights["adhesion_bonus"] = number("adhesion_bonus", kw["adhesion_bonus"], nonneg=True)
+    weights["pull_off_force_n"] = pull
+    weights["closed_gape_rad"] = math.radians(number("closed_gape_deg", kw["closed_gape_deg"], positive=True))
+    return dataclasses.replace(base, task="capture", weights=weights, prey_mass_range_kg=masses)
+
+
 def serialized(method):
     """Run an env method under its driver's lock: one env used from several Python threads at
     once then acts as if the calls came one after another (the native step releases the GIL, and
@@ -331,6 +363,7 @@ class BatchDriver:
         n, m = plant0.n_segments, plant0.n_muscles
         info: dict = {}
         prey = (0.0, 0.0)
+        prey_mass = 0.0
         if s.task == "track":
             choice = options.pop("trial", None)
             if choice is None:
@@ -357,6 +390,12 @@ class BatchDriver:
                 x, y = given
                 prey = (number("options['prey_xy_m'][0]", x), number("options['prey_xy_m'][1]", y))
             info["prey_x_m"], info["prey_y_m"] = prey
+            if s.task == "capture":
+                lo, hi = s.prey_mass_range_kg
+                given = options.pop("prey_mass_kg", None)
+                prey_mass = float(rng.uniform(lo, hi)) if given is None else number("options['prey_mass_kg']", given,
+                                                                                    positive=True)
+                info["prey_mass_kg"] = prey_mass
         if options:
             raise InputError(f"options: unknown keys {sorted(options)}")
         lo, hi = s.muscle_strength_range
@@ -367,7 +406,7 @@ class BatchDriver:
         dq = rng.uniform(-a, a, n).tolist() if a > 0 else None
         w = s.initial_rate_noise_rad_s
         du = rng.uniform(-w, w, n).tolist() if w > 0 else None
-        self.native.reset(i, ref, prey, strength, mass, dq, du)
+        self.native.reset(i, ref, prey, strength, mass, dq, du, prey_mass)
         self.trial_of_env[i] = ref
         self.was_reset[i] = True
         self.step_of_env[i] = 0
@@ -403,7 +442,8 @@ class BatchDriver:
             scene["target_jaw_now"] = tuple(tg[k, 1:3].tolist())
         else:
             st = self.get_state(i)
-            scene["prey_xy_m"] = tuple(st["spec"]["prey_xy_m"])
+            where = st["prey"]["xy_m"] if s.task == "capture" else st["spec"]["prey_xy_m"]
+            scene["prey_xy_m"] = tuple(where)
             scene["contact_radius_m"] = s.contact_radius_m
         return scene
 

@@ -28,7 +28,7 @@ from gymnasium.vector.utils import batch_space
 
 from .. import _checks
 from ..errors import InputError
-from ._core import BatchDriver, EnvSetup, add_info, check_action, prey_setup, serialized, track_setup
+from ._core import BatchDriver, EnvSetup, add_info, capture_setup, check_action, prey_setup, serialized, track_setup
 
 __all__ = ["FrogtongueVectorEnv", "TongueTrackVectorEnv", "PreyStrikeVectorEnv"]
 
@@ -233,4 +233,17 @@ class PreyStrikeVectorEnv(FrogtongueVectorEnv):
 
         kw = _bind(PreyStrikeEnv, kwargs)
         super().__init__(prey_setup(kw), kw, num_envs, copy=copy, num_threads=num_threads,
+                         render_mode=render_mode, render_width=render_width, render_height=render_height)
+
+
+class PreyCaptureVectorEnv(FrogtongueVectorEnv):
+    """N ``PreyCapture-v0`` plants in one native batch; keyword arguments as :class:`PreyCaptureEnv`."""
+
+    def __init__(self, num_envs: int = 1, *, copy: bool = True, num_threads: Optional[int] = None,
+                 render_mode: Optional[str] = None, render_width: int = 480, render_height: int = 360,
+                 **kwargs: Any) -> None:
+        from .prey_capture import PreyCaptureEnv
+
+        kw = _bind(PreyCaptureEnv, kwargs)
+        super().__init__(capture_setup(kw), kw, num_envs, copy=copy, num_threads=num_threads,
                          render_mode=render_mode, render_width=render_width, render_height=render_height)

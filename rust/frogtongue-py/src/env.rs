@@ -9,7 +9,8 @@
 use std::collections::HashMap;
 
 use frogtongue::batch::{
-    ActionMode, EnvBatch, EnvConfig, EnvState, EpisodeSpec, PreyTask, Reference, Task, TrackTask, ACTION_LEN,
+    ActionMode, CaptureTask, EnvBatch, EnvConfig, EnvState, EpisodeSpec, PreyTask, Reference, Task, TrackTask,
+    ACTION_LEN,
 };
 use frogtongue::{Error, InputError};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
@@ -40,8 +41,9 @@ fn take(weights: &mut HashMap<String, f64>, key: &str) -> Result<f64, InputError
     weights.remove(key).ok_or_else(|| InputError::new(key, "missing"))
 }
 
-/// Build a batch. `task` is "track" or "prey"; `weights` holds the task's reward weights by
-/// name; `references` are (start_time_s, targets (K, 5), model index) for "track".
+/// Build a batch. `task` is "track", "prey" or "capture"; `weights` holds the task's reward
+/// weights by name (and, for "capture", `pull_off_force_n` and `closed_gape_rad`); `references`
+/// are (start_time_s, targets (K, 5), model index) for "track".
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (plants, task, n_envs, physics_dt_s, n_substeps, action_mode, max_jaw_torque_n_m, max_excitation, max_speed_rad_s,
@@ -102,18 +104,34 @@ fn env_batch_new(
                 lookahead_steps,
                 terminate_at_end,
             }),
-            "prey" => Task::Prey(PreyTask {
-                distance_weight: take(&mut w, "distance_weight")?,
-                success_bonus: take(&mut w, "success_bonus")?,
-                effort_weight: take(&mut w, "effort_weight")?,
-                torque_weight: take(&mut w, "torque_weight")?,
-                contact_radius_m,
-                episode_steps,
-                start_time_s,
-                prey_box_m,
-            }),
+            "prey" | "capture" => {
+                let prey = PreyTask {
+                    distance_weight: take(&mut w, "distance_weight")?,
+                    success_bonus: take(&mut w, "success_bonus")?,
+                    effort_weight: take(&mut w, "effort_weight")?,
+                    torque_weight: take(&mut w, "torque_weight")?,
+                    contact_radius_m,
+                    episode_steps,
+                    start_time_s,
+                    prey_box_m,
+                };
+                if task == "prey" {
+                    Task::Prey(prey)
+                } else {
+                    Task::Capture(CaptureTask {
+                        prey,
+                        adhesion_bonus: take(&mut w, "adhesion_bonus")?,
+                        pull_off_force_n: take(&mut w, "pull_off_force_n")?,
+                        closed_gape_rad: take(&mut w, "closed_gape_rad")?,
+                    })
+                }
+            }
             other => {
-                return Err(InputError::new("task", format!("must be \"track\" or \"prey\", got {other:?}")).into())
+                return Err(InputError::new(
+                    "task",
+                    format!("must be \"track\", \"prey\" or \"capture\", got {other:?}"),
+                )
+                .into())
             }
         };
         if let Some(k) = w.keys().next() {
@@ -206,7 +224,7 @@ impl NativeEnvBatch {
 
     /// Start a new episode of env `i` (writes `obs[i]`). Empty or None lists mean nominal.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (i, reference, prey_xy_m, muscle_strength=None, segment_mass=None, q_offset_rad=None, u_offset_rad_s=None))]
+    #[pyo3(signature = (i, reference, prey_xy_m, muscle_strength=None, segment_mass=None, q_offset_rad=None, u_offset_rad_s=None, prey_mass_kg=0.0))]
     fn reset(
         &mut self,
         py: Python<'_>,
@@ -217,6 +235,7 @@ impl NativeEnvBatch {
         segment_mass: Option<Vec<f64>>,
         q_offset_rad: Option<Vec<f64>>,
         u_offset_rad_s: Option<Vec<f64>>,
+        prey_mass_kg: f64,
     ) -> PyResult<()> {
         let spec = EpisodeSpec {
             reference,
@@ -225,6 +244,7 @@ impl NativeEnvBatch {
             segment_mass: opt_vec(segment_mass),
             q_offset_rad: opt_vec(q_offset_rad),
             u_offset_rad_s: opt_vec(u_offset_rad_s),
+            prey_mass_kg,
         };
         let d = self.batch.obs_len();
         let obs = self.obs.bind(py);

@@ -76,10 +76,39 @@ pub struct PreyTask {
     pub prey_box_m: [f64; 4],
 }
 
+/// Prey-capture task (PreyCapture): catch a prey on the tongue pad and bring it into the closed
+/// mouth. The prey adheres on contact (the pad within `prey.contact_radius_m`) and then rides at
+/// the tongue tip, loading it with its mass (the last segment carries it as a point mass); it
+/// tears off when holding it needs more than `pull_off_force_n` (checked every control step with
+/// the tip's acceleration), and flies on ballistically until the pad touches it again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaptureTask {
+    /// Region, episode length, pad radius, distance and effort weights, success bonus.
+    pub prey: PreyTask,
+    /// Reward on the step the prey first adheres.
+    pub adhesion_bonus: f64,
+    /// The adhesive's pull-off force (N).
+    pub pull_off_force_n: f64,
+    /// The mouth counts as closed at gape ≤ this (rad).
+    pub closed_gape_rad: f64,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum Task {
     Track(TrackTask),
     Prey(PreyTask),
+    Capture(CaptureTask),
+}
+
+impl Task {
+    /// The prey part of a prey task.
+    fn prey(&self) -> Option<&PreyTask> {
+        match self {
+            Task::Prey(p) => Some(p),
+            Task::Capture(c) => Some(&c.prey),
+            Task::Track(_) => None,
+        }
+    }
 }
 
 /// Fixed configuration shared by every plant of a batch.
@@ -141,7 +170,13 @@ impl EnvConfig {
                     return Err(InputError::new("lookahead_s", "every lookahead must be at least one control step"));
                 }
             }
-            Task::Prey(p) => {
+            Task::Prey(_) | Task::Capture(_) => {
+                let p = self.task.prey().expect("a prey task");
+                if let Task::Capture(c) = &self.task {
+                    nonneg("adhesion_bonus", c.adhesion_bonus)?;
+                    pos("pull_off_force_n", c.pull_off_force_n)?;
+                    pos("closed_gape_rad", c.closed_gape_rad)?;
+                }
                 nonneg("distance_weight", p.distance_weight)?;
                 nonneg("success_bonus", p.success_bonus)?;
                 nonneg("effort_weight", p.effort_weight)?;
@@ -171,6 +206,7 @@ impl EnvConfig {
         match self.task {
             Task::Track(_) => &TRACK_INFO,
             Task::Prey(_) => &PREY_INFO,
+            Task::Capture(_) => &CAPTURE_INFO,
         }
     }
 
@@ -179,11 +215,35 @@ impl EnvConfig {
         match self.task {
             Task::Track(_) => 5,
             Task::Prey(_) => 4,
+            Task::Capture(_) => 5,
         }
     }
 }
 
-const TRACK_INFO: [&str; 13] = [
+const CAPTURE_INFO: [&str; 20] = [
+    "reward_distance",
+    "reward_adhesion",
+    "reward_success",
+    "reward_effort",
+    "reward_torque",
+    "distance_m",
+    "prey_home_distance_m",
+    "prey_x_m",
+    "prey_y_m",
+    "adhered",
+    "holding_force_n",
+    "contact_force_n",
+    "penetration_m",
+    "excitation_gg",
+    "excitation_hg",
+    "jaw_torque_n_m",
+    "gape_rad",
+    "sim_time_s",
+    "is_success",
+    "diverged",
+];
+
+const TRACK_INFO: [&str; 15] = [
     "reward_tongue",
     "reward_jaw",
     "reward_gape",
@@ -197,9 +257,11 @@ const TRACK_INFO: [&str; 13] = [
     "jaw_torque_n_m",
     "sim_time_s",
     "diverged",
+    "contact_force_n",
+    "penetration_m",
 ];
 
-const PREY_INFO: [&str; 11] = [
+const PREY_INFO: [&str; 13] = [
     "reward_distance",
     "reward_success",
     "reward_effort",
@@ -211,6 +273,8 @@ const PREY_INFO: [&str; 11] = [
     "sim_time_s",
     "is_success",
     "diverged",
+    "contact_force_n",
+    "penetration_m",
 ];
 
 /// A reference strike resampled on the control grid: row k is the target at `start_time_s +
@@ -244,6 +308,24 @@ pub struct EpisodeSpec {
     pub q_offset_rad: Vec<f64>,
     /// Added to the initial joint rates (empty: none).
     pub u_offset_rad_s: Vec<f64>,
+    /// Capture: the prey's mass (kg; > 0 and below the frog's body mass). Unused otherwise.
+    #[serde(default)]
+    pub prey_mass_kg: f64,
+}
+
+/// Where the prey is in a capture episode.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PreyState {
+    /// Riding on the tongue pad.
+    pub adhered: bool,
+    /// Has adhered at least once this episode.
+    pub caught: bool,
+    pub xy_m: [f64; 2],
+    /// Velocity while free (m/s).
+    pub v_m_s: [f64; 2],
+    /// Torn off and still within the pad's reach: it must get clear before it can adhere again.
+    #[serde(default)]
+    pub near_after_tear: bool,
 }
 
 /// A complete, restorable snapshot of one plant's episode.
@@ -258,6 +340,9 @@ pub struct EnvState {
     /// Control steps taken.
     pub step: usize,
     pub diverged: bool,
+    /// Capture: the prey (absent in older snapshots and other tasks).
+    #[serde(default)]
+    pub prey: PreyState,
 }
 
 const STATE_VERSION: u32 = 1;
@@ -288,6 +373,15 @@ struct Slot {
     ready: bool,
     /// Index of the action columns' muscles (GG, HG) in the model.
     muscle_of_action: [usize; 2],
+    /// Capture: the prey, the episode's plant without and with the prey on the pad, the resting
+    /// tongue-tip position (where the prey is brought), and mass-matrix work buffers.
+    prey: PreyState,
+    model_free: Arc<Model>,
+    model_loaded: Option<Arc<Model>>,
+    home_m: [f64; 2],
+    mass_a: Vec<f64>,
+    mass_b: Vec<f64>,
+    rhs: Vec<f64>,
 }
 
 /// Per-step output rows of one plant.
@@ -374,6 +468,20 @@ impl EnvBatch {
                 }
             }
             Task::Prey(_) => {}
+            Task::Capture(_) => {
+                for (i, md) in base_models.iter().enumerate() {
+                    if md.mouth.is_none() {
+                        return Err(InputError::new(
+                            "plant",
+                            format!(
+                                "the capture task needs a plant with a mouth; plant {i} ({}) has no bones",
+                                md.params.name
+                            ),
+                        )
+                        .into());
+                    }
+                }
+            }
         }
         let obs_len = Self::obs_len_for(&cfg, n, m);
         let base_models: Vec<Arc<Model>> = base_models.into_iter().map(Arc::new).collect();
@@ -389,6 +497,7 @@ impl EnvBatch {
                     segment_mass: vec![],
                     q_offset_rad: vec![],
                     u_offset_rad_s: vec![],
+                    prey_mass_kg: 0.0,
                 },
                 y: model.initial_state(),
                 y_prev: model.initial_state(),
@@ -403,6 +512,13 @@ impl EnvBatch {
                 ready: false,
                 muscle_of_action,
                 model: model.clone(),
+                prey: PreyState::default(),
+                model_free: model.clone(),
+                model_loaded: None,
+                home_m: [0.0, 0.0],
+                mass_a: vec![0.0; n * n],
+                mass_b: vec![0.0; n * n],
+                rhs: vec![0.0; n],
             })
             .collect();
         let pool = match num_threads {
@@ -423,6 +539,7 @@ impl EnvBatch {
             + match &cfg.task {
                 Task::Track(t) => 5 * (1 + t.lookahead_steps.len()) + 1,
                 Task::Prey(_) => 5,
+                Task::Capture(_) => 6,
             }
     }
 
@@ -538,6 +655,15 @@ impl EnvBatch {
                 out.push(("prey_minus_tip_y".into(), "m", b[2] - reach, b[3] + reach));
                 out.push(("phase".into(), "t/T", 0.0, 1.0));
             }
+            Task::Capture(_) => {
+                // A torn-off prey flies on, so its position is not bounded by the region.
+                out.push(("prey_x".into(), "m", -big, big));
+                out.push(("prey_y".into(), "m", -big, big));
+                out.push(("prey_minus_tip_x".into(), "m", -big, big));
+                out.push(("prey_minus_tip_y".into(), "m", -big, big));
+                out.push(("adhered".into(), "1", 0.0, 1.0));
+                out.push(("phase".into(), "t/T", 0.0, 1.0));
+            }
         }
         debug_assert_eq!(out.len(), self.obs_len);
         out
@@ -553,8 +679,16 @@ impl EnvBatch {
         let (model, t_origin, n_steps) = self.episode_model(&spec)?;
         let y = Self::initial_state(&model, &spec)?;
         self.check_speeds(&y, model.n_segments())?;
-        let state = EnvState { version: STATE_VERSION, spec, y, k: 0, step: 0, diverged: false };
-        self.install(i, model, t_origin, n_steps, state);
+        let loaded = self.loaded_model(&model, &spec)?;
+        let prey = PreyState {
+            adhered: false,
+            caught: false,
+            xy_m: spec.prey_xy_m,
+            v_m_s: [0.0, 0.0],
+            near_after_tear: false,
+        };
+        let state = EnvState { version: STATE_VERSION, spec, y, k: 0, step: 0, diverged: false, prey };
+        self.install(i, model, loaded, t_origin, n_steps, state);
         self.write_obs(i, obs);
         Ok(())
     }
@@ -570,7 +704,8 @@ impl EnvBatch {
                 })?;
                 (r.model, r.start_time_s, r.n_steps())
             }
-            Task::Prey(p) => {
+            Task::Prey(_) | Task::Capture(_) => {
+                let p = self.cfg.task.prey().expect("a prey task");
                 if spec.reference >= self.base_models.len() {
                     return Err(
                         InputError::new("reference", format!("model index {} out of range", spec.reference)).into()
@@ -621,6 +756,39 @@ impl EnvBatch {
         Ok((Arc::new(Model::new(p)?), t_origin, n_steps))
     }
 
+    /// Capture: the episode's plant with the prey on the pad — the last segment carrying the
+    /// prey as a point mass at its tip (mass, centre of mass and inertia combined).
+    fn loaded_model(&self, model: &Model, spec: &EpisodeSpec) -> Result<Option<Arc<Model>>, Error> {
+        if !matches!(self.cfg.task, Task::Capture(_)) {
+            return Ok(None);
+        }
+        let mp = spec.prey_mass_kg;
+        let frog = model.params.body_mass_kg.unwrap_or(f64::INFINITY);
+        if !(mp.is_finite() && mp > 0.0 && mp < frog) {
+            return Err(ParameterError::out_of_range(
+                "prey_mass_kg",
+                mp,
+                format!("> 0 and below the frog's body mass ({frog} kg)"),
+            )
+            .into());
+        }
+        let mut p = model.params.clone();
+        p.name = format!("{} carrying a {mp} kg prey", p.name);
+        let seg = p.segments.last_mut().expect("a chain has segments");
+        let (m, l, ca, cp) = (seg.mass_kg, seg.length_m, seg.com_along_m, seg.com_perp_m);
+        let i_com = seg.inertia_about_com_kg_m2();
+        let mt = m + mp;
+        let (na, np) = ((m * ca + mp * l) / mt, m * cp / mt);
+        let inertia = i_com + m * ((ca - na).powi(2) + (cp - np).powi(2)) + mp * ((l - na).powi(2) + np * np);
+        seg.capsule_radius_m = seg.capsule_radius();
+        seg.shape = None;
+        seg.mass_kg = mt;
+        seg.com_along_m = na;
+        seg.com_perp_m = np;
+        seg.inertia_kg_m2 = Some(inertia);
+        Ok(Some(Arc::new(Model::new(p)?)))
+    }
+
     fn initial_state(model: &Model, spec: &EpisodeSpec) -> Result<Vec<f64>, Error> {
         let n = model.n_segments();
         let mut y = model.initial_state();
@@ -649,8 +817,29 @@ impl EnvBatch {
         Ok(())
     }
 
-    fn install(&mut self, i: usize, model: Arc<Model>, t_origin: f64, n_steps: usize, state: EnvState) {
+    fn install(
+        &mut self,
+        i: usize,
+        model: Arc<Model>,
+        loaded: Option<Arc<Model>>,
+        t_origin: f64,
+        n_steps: usize,
+        state: EnvState,
+    ) {
         let slot = &mut self.slots[i];
+        // The resting tongue tip (where a caught prey is brought) of this episode's plant.
+        let n = model.n_segments();
+        let y0 = model.initial_state();
+        model.chain.kinematics(&y0[..n], &y0[n..2 * n], &mut slot.obs_scratch.kin);
+        let home = slot.obs_scratch.kin.joint_m[n];
+        slot.home_m = [home.x, home.y];
+        slot.prey = state.prey;
+        slot.model_free = model.clone();
+        let model = match (&loaded, state.prey.adhered) {
+            (Some(l), true) => l.clone(),
+            _ => model,
+        };
+        slot.model_loaded = loaded;
         if model.state_len() != slot.model.state_len() {
             slot.stepper = Stepper::new(&model);
             slot.obs_scratch = model.scratch();
@@ -683,6 +872,7 @@ impl EnvBatch {
             k: slot.k,
             step: slot.step,
             diverged: slot.diverged,
+            prey: slot.prey,
         })
     }
 
@@ -718,7 +908,11 @@ impl EnvBatch {
             )
             .into());
         }
-        self.install(i, model, t_origin, n_steps, state);
+        let loaded = self.loaded_model(&model, &state.spec)?;
+        if state.prey.adhered && loaded.is_none() {
+            return Err(InputError::new("state", "an adhered prey needs the capture task").into());
+        }
+        self.install(i, model, loaded, t_origin, n_steps, state);
         self.write_obs(i, obs);
         Ok(())
     }
@@ -929,8 +1123,15 @@ fn step_slot(cfg: &EnvConfig, refs: &[Arc<Reference>], slot: &mut Slot, act: &[f
         slot.diverged = true;
     }
     slot.step += 1;
+    let mut holding_force_n = 0.0;
+    let mut newly_caught = false;
+    if let (Task::Capture(c), false) = (&cfg.task, slot.diverged) {
+        (holding_force_n, newly_caught) = update_prey(cfg, c, slot);
+    }
     write_observation(cfg, refs, slot, out.obs);
     let s = &slot.obs_scratch; // holds the kinematics of the state just observed
+    let contact_force_n: f64 = s.contact.bone_force_n.iter().sum();
+    let penetration_m = s.contact.bone_depth_m.iter().fold(0.0f64, |a, &b| a.max(b));
     let n = slot.model.n_segments();
     let tip = s.kin.joint_m[n];
     let jaw_tip = s.kin.joint_m[1.min(n)];
@@ -965,6 +1166,8 @@ fn step_slot(cfg: &EnvConfig, refs: &[Arc<Reference>], slot: &mut Slot, act: &[f
             info[10] = tau;
             info[11] = t_now;
             info[12] = if slot.diverged { 1.0 } else { 0.0 };
+            info[13] = contact_force_n;
+            info[14] = penetration_m;
             let end = at_end && !slot.diverged;
             *out.terminated = slot.diverged || (end && t.terminate_at_end);
             *out.truncated = end && !t.terminate_at_end;
@@ -987,10 +1190,124 @@ fn step_slot(cfg: &EnvConfig, refs: &[Arc<Reference>], slot: &mut Slot, act: &[f
             info[8] = t_now;
             info[9] = if success { 1.0 } else { 0.0 };
             info[10] = if slot.diverged { 1.0 } else { 0.0 };
+            info[11] = contact_force_n;
+            info[12] = penetration_m;
+            *out.terminated = slot.diverged || success;
+            *out.truncated = !*out.terminated && at_end;
+        }
+        Task::Capture(c) => {
+            let p = &c.prey;
+            let [px, py] = slot.prey.xy_m;
+            let d_tip = ((tip.x - px).powi(2) + (tip.y - py).powi(2)).sqrt();
+            let d_home = ((px - slot.home_m[0]).powi(2) + (py - slot.home_m[1]).powi(2)).sqrt();
+            let adhered = slot.prey.adhered;
+            // Inside the closed mouth: carried on the pad behind the jaw tip with the mouth shut.
+            let success = !slot.diverged && adhered && gape <= c.closed_gape_rad && px < jaw_tip.x;
+            let reach_term = if adhered { 0.0 } else { d_tip };
+            let terms = [
+                -p.distance_weight * (reach_term + d_home) / ERROR_SCALE_M,
+                if newly_caught { c.adhesion_bonus } else { 0.0 },
+                if success { p.success_bonus } else { 0.0 },
+                -p.effort_weight * (e_gg * e_gg + e_hg * e_hg),
+                -p.torque_weight * (tau / cfg.max_jaw_torque_n_m).powi(2),
+            ];
+            *out.reward = terms.iter().fold(0.0, |acc, v| acc + v);
+            info[..5].copy_from_slice(&terms);
+            let flag = |b: bool| if b { 1.0 } else { 0.0 };
+            let rest = [
+                d_tip,
+                d_home,
+                px,
+                py,
+                flag(adhered),
+                holding_force_n,
+                contact_force_n,
+                penetration_m,
+                e_gg,
+                e_hg,
+                tau,
+                gape,
+                t_now,
+                flag(success),
+                flag(slot.diverged),
+            ];
+            info[5..20].copy_from_slice(&rest);
             *out.terminated = slot.diverged || success;
             *out.truncated = !*out.terminated && at_end;
         }
     }
+}
+
+/// Capture: move the prey through one control step — it rides on the pad (and tears off if
+/// holding it takes more than the pull-off force) or flies free (and adheres if the pad reaches
+/// it). Returns the holding force (N) and whether the prey adhered for the first time.
+fn update_prey(cfg: &EnvConfig, c: &CaptureTask, slot: &mut Slot) -> (f64, bool) {
+    let n = slot.model.n_segments();
+    let mp = slot.spec.prey_mass_kg;
+    let g = slot.model.chain.gravity_m_s2;
+    let kin = &mut slot.obs_scratch.kin;
+    slot.model.chain.kinematics(&slot.y[..n], &slot.y[n..2 * n], kin);
+    let tip = kin.joint_m[n];
+    // Tip velocity and acceleration: Σ_k ω_k·perp(ℓ_k) and Σ_k [α_k·perp(ℓ_k) − ω_k²·ℓ_k], with
+    // ℓ_k = p_{k+1} − p_k, ω_k and α_k the absolute angular velocity and acceleration.
+    let du = &slot.stepper.last_derivative()[n..2 * n];
+    let (mut v_tip, mut a_tip) = (nalgebra::Vector2::zeros(), nalgebra::Vector2::zeros());
+    let mut alpha = 0.0;
+    for k in 0..n {
+        let l = kin.joint_m[k + 1] - kin.joint_m[k];
+        let w = kin.omega_rad_s[k];
+        alpha += du[k];
+        v_tip += crate::chain::perp(l) * w;
+        a_tip += crate::chain::perp(l) * alpha - l * (w * w);
+    }
+    let mut holding = 0.0;
+    let mut newly = false;
+    if slot.prey.adhered {
+        holding = ((a_tip - g) * mp).norm();
+        if holding > c.pull_off_force_n {
+            // Torn off: the prey leaves with the pad's velocity; the chain keeps its rates
+            // (M_loaded·u = M_free·u + m·Jᵀ·v_tip, so momentum is conserved as it is).
+            slot.prey.adhered = false;
+            slot.prey.near_after_tear = true;
+            slot.prey.v_m_s = [v_tip.x, v_tip.y];
+            slot.model = slot.model_free.clone();
+        }
+        slot.prey.xy_m = [tip.x, tip.y];
+    } else {
+        let dt = cfg.control_dt_s();
+        let v = [slot.prey.v_m_s[0] + g.x * dt, slot.prey.v_m_s[1] + g.y * dt];
+        slot.prey.v_m_s = v;
+        slot.prey.xy_m = [slot.prey.xy_m[0] + v[0] * dt, slot.prey.xy_m[1] + v[1] * dt];
+        let d = ((tip.x - slot.prey.xy_m[0]).powi(2) + (tip.y - slot.prey.xy_m[1]).powi(2)).sqrt();
+        if d > c.prey.contact_radius_m {
+            slot.prey.near_after_tear = false;
+        } else if !slot.prey.near_after_tear {
+            if let Some(loaded) = slot.model_loaded.clone() {
+                // Perfectly inelastic capture: generalized momentum is conserved,
+                // u' = M_loaded⁻¹ (M_free·u + m·Jᵀ·v_prey), J the tip's Jacobian.
+                let vp = nalgebra::Vector2::new(v[0], v[1]);
+                let (q, u) = (&slot.y[..n], &slot.y[n..2 * n]);
+                slot.model_free.chain.mass_matrix(kin, &mut slot.mass_a);
+                for r in 0..n {
+                    let mu: f64 = (0..n).map(|s| slot.mass_a[r * n + s] * u[s]).sum();
+                    slot.rhs[r] = mu + mp * crate::chain::cross(tip - kin.joint_m[r], vp);
+                }
+                let kin2 = &mut slot.stepper.scratch().kin;
+                loaded.chain.kinematics(q, u, kin2);
+                loaded.chain.mass_matrix(kin2, &mut slot.mass_b);
+                if crate::linalg::cholesky_solve_in_place(&mut slot.mass_b, &mut slot.rhs, n) {
+                    slot.y[n..2 * n].copy_from_slice(&slot.rhs);
+                    slot.model = loaded;
+                    slot.prey.adhered = true;
+                    slot.prey.xy_m = [tip.x, tip.y];
+                    slot.prey.v_m_s = [0.0, 0.0];
+                    newly = !slot.prey.caught;
+                    slot.prey.caught = true;
+                }
+            }
+        }
+    }
+    (holding, newly)
 }
 
 /// The observation of `slot` at its current state; leaves the state's kinematics in
@@ -1052,6 +1369,15 @@ fn write_observation(cfg: &EnvConfig, refs: &[Arc<Reference>], slot: &mut Slot, 
             put(py - tip.y);
             put(phase);
         }
+        Task::Capture(_) => {
+            let [px, py] = slot.prey.xy_m;
+            put(px);
+            put(py);
+            put(px - tip.x);
+            put(py - tip.y);
+            put(if slot.prey.adhered { 1.0 } else { 0.0 });
+            put(phase);
+        }
     }
 }
 
@@ -1098,6 +1424,7 @@ mod tests {
             segment_mass: vec![],
             q_offset_rad: vec![],
             u_offset_rad_s: vec![],
+            prey_mass_kg: 0.0,
         }
     }
 

@@ -32,14 +32,16 @@ impl Hyoid {
     #[inline]
     pub fn offset(&self, t: f64) -> (Vector2<f64>, Vector2<f64>) {
         let n = self.time_s.len();
-        if t <= self.time_s[0] {
+        // A NaN time takes the first keyframe: the offset stays finite and nothing panics
+        // (a non-finite time makes the state derivative non-finite anyway, reported as divergence).
+        if t.is_nan() || t <= self.time_s[0] {
             return (self.offset_m[0], Vector2::zeros());
         }
         if t >= self.time_s[n - 1] {
             return (self.offset_m[n - 1], Vector2::zeros());
         }
         // Few keyframes: a linear scan is faster than a binary search.
-        let i = self.time_s.iter().rposition(|&ti| ti <= t).expect("t is past the first keyframe");
+        let i = self.time_s.iter().rposition(|&ti| ti <= t).unwrap_or(0);
         let (t0, t1) = (self.time_s[i], self.time_s[i + 1]);
         let h = t1 - t0;
         let s = (t - t0) / h;
@@ -86,5 +88,11 @@ mod tests {
         // Continuous velocity, zero at keyframes.
         assert!(h.offset(0.04 - 1e-9).1.norm() < 1e-5);
         assert!(h.offset(0.04 + 1e-9).1.norm() < 1e-5);
+    }
+
+    #[test]
+    fn hyoid_offset_of_a_nan_time_is_finite() {
+        let (d, v) = hyoid().offset(f64::NAN);
+        assert!(d.iter().chain(v.iter()).all(|x| x.is_finite()));
     }
 }

@@ -296,6 +296,11 @@ impl Stepper {
     pub fn scratch(&mut self) -> &mut Scratch {
         &mut self.s
     }
+
+    /// dy/dt at the state the last [`Stepper::advance`] ended on.
+    pub fn last_derivative(&self) -> &[f64] {
+        &self.f
+    }
 }
 
 #[cfg(test)]

@@ -350,6 +350,7 @@ proptest! {
             segment_mass: vec![],
             q_offset_rad: vec![],
             u_offset_rad_s: vec![],
+            prey_mass_kg: 0.0,
         };
         let random = EpisodeSpec {
             reference: 0,
@@ -358,6 +359,7 @@ proptest! {
             segment_mass: spec[4..8].to_vec(),
             q_offset_rad: spec[8..12].to_vec(),
             u_offset_rad_s: spec[0..4].to_vec(),
+            prey_mass_kg: 0.0,
         };
         batch.reset(0, nominal, &mut obs[..d]).unwrap();
         let random_ok = batch.reset(1, random, &mut obs[d..]).is_ok();
