@@ -1253,10 +1253,9 @@ fn update_prey(cfg: &EnvConfig, c: &CaptureTask, slot: &mut Slot) -> (f64, bool)
     let du = &slot.stepper.last_derivative()[n..2 * n];
     let (mut v_tip, mut a_tip) = (nalgebra::Vector2::zeros(), nalgebra::Vector2::zeros());
     let mut alpha = 0.0;
-    for k in 0..n {
+    for (k, (&w, &duk)) in kin.omega_rad_s[..n].iter().zip(du).enumerate() {
         let l = kin.joint_m[k + 1] - kin.joint_m[k];
-        let w = kin.omega_rad_s[k];
-        alpha += du[k];
+        alpha += duk;
         v_tip += crate::chain::perp(l) * w;
         a_tip += crate::chain::perp(l) * alpha - l * (w * w);
     }
