@@ -6,6 +6,12 @@ coloured by activation (blue = silent, red = fully active), the prey, the refere
 path (grey dots) with the current target (orange ring), the recent tongue-tip trail, and two
 activation bars (GG left, HG right) in the lower-left corner. Shapes are anti-aliased by coverage.
 
+A plant with a mouth (``[[bone]]`` outlines) is drawn as bone instead of the stylized head: the
+skull and palate and the lower jaw as their outlines (ivory, :data:`BONE`), the tongue segments
+as the capsules of their own radius that the contact model uses, and a bone that a capsule
+touches outlined in :data:`CONTACT` (teal) with a dot at each touching point. Without bone keys
+in the scene (``mallett-2001``) the frame is the same as before the mouth existed, byte for byte.
+
 The view is fixed in the head frame (origin at the jaw joint, +x anterior to the right, +y
 dorsal up) and scaled to the chain's reach, so frames of one episode line up for video.
 """
@@ -16,7 +22,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["draw_frame", "activation_colour"]
+__all__ = ["draw_frame", "activation_colour", "BONE", "CONTACT"]
 
 BACKGROUND = (246, 244, 238)
 HEAD = (196, 178, 150)
@@ -28,6 +34,10 @@ TARGET = (240, 150, 30)
 TARGET_TRAIL = (150, 150, 150)
 TIP_TRAIL = (236, 170, 185)
 EYE = (40, 40, 40)
+#: Bone (skull, palate, lower jaw) of a plant with a mouth, its outline, and a touched bone's.
+BONE = (232, 220, 192)
+BONE_EDGE = (150, 128, 100)
+CONTACT = (0, 170, 170)
 
 #: The head outline in units of the jaw length, head frame (x anterior, y dorsal).
 _HEAD_OUTLINE = np.array([
@@ -145,6 +155,29 @@ class _Canvas:
         return np.clip(self.img + 0.5, 0, 255).astype(np.uint8)
 
 
+def _draw_mouth(cv: _Canvas, scene: Mapping, joints: np.ndarray, bones: list, unit: float) -> None:
+    """Bones, the eye, the jaw joint and the tongue capsules, then the bones' outlines (over the
+    tongue, so that a tongue crossing bone would show the line through it) and the contacts."""
+    contacts = list(scene.get("bone_contacts_m") or ())
+    contacts += [()] * (len(bones) - len(contacts))
+    for poly in bones:
+        cv.polygon(poly, BONE)
+    eye = scene.get("eye_xy_m")
+    if eye is not None:
+        cv.circle(eye, 1.6 * unit, EYE)
+    cv.circle(joints[0], 1.0 * unit, HEAD_EDGE)
+    radii = list(scene.get("capsule_radius_m") or ())
+    for k, (a, b) in enumerate(zip(joints[1:-1], joints[2:])):
+        r = radii[k] if k < len(radii) else None
+        cv.capsule(a, b, float(r) * cv.scale if r else 1.0 * unit, TONGUE)
+    for poly, hits in zip(bones, contacts):
+        ring = [tuple(p) for p in poly] + [tuple(poly[0])]
+        cv.polyline(ring, (0.5 if len(hits) else 0.2) * unit, CONTACT if len(hits) else BONE_EDGE)
+    for hits in contacts:
+        for pt in hits:
+            cv.circle(pt, 0.9 * unit, CONTACT)
+
+
 def draw_frame(scene: Mapping, width: int = 480, height: int = 360) -> np.ndarray:
     """Rasterize one scene into a ``(height, width, 3)`` ``uint8`` RGB frame.
 
@@ -153,11 +186,20 @@ def draw_frame(scene: Mapping, width: int = 480, height: int = 360) -> np.ndarra
     ``reach_m`` (the view's scale); optional ``prey_xy_m`` and ``contact_radius_m``,
     ``target_trail`` (reference tongue-tip points), ``target_now``, ``target_jaw_now`` and
     ``tip_trail`` (past tongue-tip points).
+
+    A plant with a mouth adds ``bone_outlines_m`` (per bone, its outline in the head frame),
+    ``bone_contacts_m`` (per bone, the outline points where a tongue capsule touches it; empty =
+    untouched), ``capsule_radius_m`` (per tongue segment) and ``eye_xy_m``: see
+    :meth:`frogtongue._bones.Bones.scene`, which makes them.
     """
     joints = np.asarray(scene["joint_xy_m"], dtype=float)
     reach = float(scene["reach_m"])
-    jaw_len = round(float(np.hypot(*(joints[1] - joints[0]))), 9)
-    cv = _Canvas(width, height, reach, _backdrop(int(width), int(height), reach, jaw_len))
+    bones = [np.asarray(p, dtype=float) for p in (scene.get("bone_outlines_m") or ())]
+    if bones:
+        cv = _Canvas(width, height, reach)
+    else:
+        jaw_len = round(float(np.hypot(*(joints[1] - joints[0]))), 9)
+        cv = _Canvas(width, height, reach, _backdrop(int(width), int(height), reach, jaw_len))
     unit = cv.scale * reach / 35.0  # pixels per "millimetre" of a ~35 mm chain
 
     for pt in scene.get("target_trail", ())[::4]:
@@ -166,10 +208,13 @@ def draw_frame(scene: Mapping, width: int = 480, height: int = 360) -> np.ndarra
     if len(trail) > 1:
         cv.polyline(trail[-80:], 0.35 * unit, TIP_TRAIL)
 
-    cv.capsule(joints[0], joints[1], 1.3 * unit, JAW)
-    cv.circle(joints[0], 1.0 * unit, HEAD_EDGE)
-    for a, b in zip(joints[1:-1], joints[2:]):
-        cv.capsule(a, b, 1.0 * unit, TONGUE)
+    if bones:
+        _draw_mouth(cv, scene, joints, bones, unit)
+    else:
+        cv.capsule(joints[0], joints[1], 1.3 * unit, JAW)
+        cv.circle(joints[0], 1.0 * unit, HEAD_EDGE)
+        for a, b in zip(joints[1:-1], joints[2:]):
+            cv.capsule(a, b, 1.0 * unit, TONGUE)
 
     for heads, act in zip(scene["muscle_paths"], scene["activation"]):
         colour = activation_colour(act)

@@ -316,6 +316,8 @@ class BatchDriver:
         #: Per env, the tongue-tip positions of the episode so far (kept only when rendering).
         self.record_trails = False
         self.trails: list = [[] for _ in range(self.num_envs)]
+        #: Per base plant (index into ``setup.plants``), its bone outlines (made when first drawn).
+        self._bones: dict = {}
 
     @property
     def observation_structure(self) -> dict:
@@ -405,7 +407,20 @@ class BatchDriver:
             st = self.get_state(i)
             scene["prey_xy_m"] = tuple(st["spec"]["prey_xy_m"])
             scene["contact_radius_m"] = s.contact_radius_m
+        scene.update(self.bones(i).scene(scene["joint_xy_m"]))
         return scene
+
+    def bones(self, i: int):
+        """The bone outlines of env ``i``'s plant (:class:`frogtongue._bones.Bones`; empty for a
+        plant without a mouth). Domain randomization scales masses and strengths, never the bones,
+        so the base plant's outlines are the episode's."""
+        from .._bones import Bones
+
+        s = self.setup
+        k = s.reference_model[self.trial_of_env[i]] if s.task == "track" else 0
+        if k not in self._bones:
+            self._bones[k] = Bones.of(s.plants[k])
+        return self._bones[k]
 
     def render(self, i: int, width: int, height: int) -> np.ndarray:
         from ..render import draw_frame
