@@ -3,7 +3,10 @@
 :func:`animate` draws, per frame, the fixed upper jaw, the lower jaw and the tongue segments
 (from ``joint_xy_m``), optionally the muscle lines (needs the ``plant`` for their attachment
 points; line weight follows activation) and, when a ``trial`` is given, its observed jaw-tip and
-tongue-tip points at the nearest video field. Rendering uses matplotlib's Agg backend and its
+tongue-tip points at the nearest video field. A ``plant`` with a mouth is drawn as bone instead of
+the two jaw lines: the skull and palate and the lower jaw as their outlines (ivory), the tongue
+as capsules of its own radius, and a bone whose contact force is > 0
+(``SimulationResult.contact_force_n``) outlined in teal with a dot where the tongue touches it. Rendering uses matplotlib's Agg backend and its
 Pillow writer (no display). GIFs stay small: 320×240 pixels and at most 80 frames by default.
 
 ``frogtongue animate`` is the command-line front end (default strike; a trial's points; a fitted
@@ -18,10 +21,14 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
+from ._bones import Bones, capsule_outline
 from .errors import InputError
 from .result import SimulationResult
 
-__all__ = ["animate", "muscle_paths", "frame_indices", "fit_from_json", "strike_for_trial"]
+__all__ = ["animate", "muscle_paths", "bone_scene", "frame_indices", "fit_from_json", "strike_for_trial"]
+
+#: Matplotlib colours of the bones (as frogtongue.render's BONE, BONE_EDGE and CONTACT) and tongue.
+BONE_FACE, BONE_LINE, CONTACT_COLOUR, TONGUE_COLOUR = "#e8dcc0", "#968064", "#00aaaa", "#d66078"
 
 
 def frame_indices(n_samples: int, max_frames: int) -> np.ndarray:
@@ -84,6 +91,15 @@ def muscle_paths(result: SimulationResult, plant) -> dict:
     return out
 
 
+def bone_scene(result: SimulationResult, bones: Bones, i: int) -> dict:
+    """The bones of sample ``i`` (:meth:`frogtongue._bones.Bones.scene`): outlines in the head frame,
+    and a bone touched where its ``contact_force_n`` is > 0 (where the result has no contact
+    forces, where a capsule comes closer than its radius)."""
+    force = result.get("contact_force_n")
+    on = None if force is None or np.shape(force)[1:] != (len(bones),) else np.asarray(force)[i] > 0.0
+    return bones.scene(result.joint_xy_m[i], in_contact=on)
+
+
 def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: float = 20.0, max_frames: int = 80,
             size_px: Sequence[int] = (320, 240), dpi: int = 80, muscles: bool = True,
             title: Optional[str] = None) -> dict:
@@ -91,8 +107,10 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
 
     ``trial``: overlay its observed jaw-tip and tongue-tip points (the video field nearest each
     frame's time, within half a field) and faint observed paths. ``plant``: draw the muscle lines
-    (``muscles=True``), their width and colour following activation. ``max_frames`` samples are
-    spread evenly over the result.
+    (``muscles=True``), their width and colour following activation, and the plant's bones if it
+    has a mouth; then the returned dict also has ``"bones"`` (their names) and
+    ``"contact_frames"`` (how many frames show a bone touched). ``max_frames`` samples are spread
+    evenly over the result.
     """
     import matplotlib
 
@@ -110,6 +128,8 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
     joints = np.asarray(result.joint_xy_m) * 1e3  # (N, n+1, 2) mm
     jaw_len_mm = float(np.hypot(*joints[0, 1]))
     mpaths = muscle_paths(result, plant) if (muscles and plant is not None) else {}
+    bones = Bones.of(plant) if plant is not None else Bones()
+    scenes = [bone_scene(result, bones, int(i)) for i in idx] if len(bones) else []
     act = {name: result.muscle(name, "activation") for name in mpaths}
 
     obs = None
@@ -119,6 +139,7 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
                "half": 0.5 / float(trial.frame_rate_hz)}
 
     pts = [joints[idx].reshape(-1, 2), np.array([[0.0, 0.0], [jaw_len_mm, 0.0]])]
+    pts += [np.asarray(p) * 1e3 for sc in scenes for p in sc["bone_outlines_m"]]
     if obs is not None:
         for k in ("jaw", "tip"):
             v = obs[k][np.isfinite(obs[k]).all(axis=1)]
@@ -144,13 +165,15 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
     ax.set_ylim(cy - wy / 2, cy + wy / 2)
     ax.set_aspect("equal")
     ax.set_axis_off()
-    ax.plot([0.0, jaw_len_mm], [0.0, 0.0], color="0.35", lw=4, solid_capstyle="round", zorder=2)
+    if not scenes:
+        ax.plot([0.0, jaw_len_mm], [0.0, 0.0], color="0.35", lw=4, solid_capstyle="round", zorder=2)
     ax.plot([0.0], [0.0], "o", color="k", ms=3, zorder=5)
+    bone_patches, tongue_body, contact_dots = _mouth_artists(ax, bones, scenes, result)
     if obs is not None:
         for k, c in (("jaw", "C3"), ("tip", "C2")):
             ax.plot(obs[k][:, 0], obs[k][:, 1], ":", color=c, lw=0.8, alpha=0.6, zorder=1)
     (jaw_line,) = ax.plot([], [], color="C0", lw=3.5, solid_capstyle="round", zorder=3)
-    (tongue_line,) = ax.plot([], [], "o-", color="C1", lw=2.5, ms=2.5, zorder=4)
+    (tongue_line,) = ax.plot([], [], "o-", color="C1", lw=1.0 if scenes else 2.5, ms=2.5, zorder=4)
     mlines = {}
     colors = {"gg": "C4", "hg": "C5"}
     for i, (name, heads) in enumerate(mpaths.items()):
@@ -166,7 +189,20 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
     def draw(k: int):
         i = int(idx[k])
         jp = joints[i]
-        jaw_line.set_data(jp[:2, 0], jp[:2, 1])
+        if scenes:
+            sc = scenes[k]
+            for (patch, edge), poly, hits in zip(bone_patches, sc["bone_outlines_m"], sc["bone_contacts_m"]):
+                xy = np.asarray(poly) * 1e3
+                patch.set_xy(xy)
+                edge.set_data(np.append(xy[:, 0], xy[0, 0]), np.append(xy[:, 1], xy[0, 1]))
+                edge.set_color(CONTACT_COLOUR if hits else BONE_LINE)
+                edge.set_linewidth(1.6 if hits else 0.8)
+            for (patch, r), a, b in zip(tongue_body, jp[1:-1], jp[2:]):
+                patch.set_xy(capsule_outline(a, b, r))
+            dots = np.array([p for hits in sc["bone_contacts_m"] for p in hits]).reshape(-1, 2) * 1e3
+            contact_dots.set_data(dots[:, 0], dots[:, 1])
+        else:
+            jaw_line.set_data(jp[:2, 0], jp[:2, 1])
         tongue_line.set_data(jp[1:, 0], jp[1:, 1])
         for name, lines in mlines.items():
             a = float(np.clip(act[name][i], 0.0, 1.0))
@@ -195,7 +231,39 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
         anim.save(path, writer=PillowWriter(fps=fps), dpi=dpi)
     finally:
         plt.close(fig)
-    return {"path": path, "frames": int(len(idx)), "size_px": (w_px, h_px)}
+    info: dict = {"path": path, "frames": int(len(idx)), "size_px": (w_px, h_px)}
+    if scenes:
+        info["bones"] = list(bones.names)
+        info["contact_frames"] = sum(1 for sc in scenes if any(sc["bone_contacts_m"]))
+    return info
+
+
+def _mouth_artists(ax, bones: Bones, scenes: list, result: SimulationResult) -> tuple:
+    """The bones (a filled patch under the tongue and its outline over it, so a tongue crossing
+    bone would show the line through it), the tongue's capsules (one patch per segment, of its
+    radius) and the contact dots of :func:`animate` (nothing without bones)."""
+    from matplotlib.patches import Polygon
+
+    if not scenes:
+        return [], [], None
+    patches = []
+    for poly, body in zip(scenes[0]["bone_outlines_m"], bones.bodies):
+        patch = Polygon(np.asarray(poly) * 1e3, closed=True, facecolor=BONE_FACE, edgecolor="none",
+                        zorder=2 if body < 0 else 2.5)
+        ax.add_patch(patch)
+        (edge,) = ax.plot([], [], color=BONE_LINE, lw=0.8, zorder=3.3)
+        patches.append((patch, edge))
+    eye = bones.eye_xy_m()
+    if eye is not None:
+        ax.plot([eye[0] * 1e3], [eye[1] * 1e3], "o", color="0.15", ms=4, zorder=2.6)
+    tongue = []
+    for k in range(1, result.joint_xy_m.shape[1] - 1):
+        r = bones.radii[k] if k < len(bones.radii) else None
+        patch = Polygon(np.zeros((3, 2)), closed=True, facecolor=TONGUE_COLOUR, edgecolor="none", alpha=0.85, zorder=3)
+        ax.add_patch(patch)
+        tongue.append((patch, 1e3 * r if r else 0.4))  # mm: the segment's capsule radius
+    (dots,) = ax.plot([], [], "o", color=CONTACT_COLOUR, ms=3.5, zorder=6)
+    return patches, tongue, dots
 
 
 # --------------------------------------------------------------------------------------------

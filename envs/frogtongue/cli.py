@@ -53,7 +53,13 @@ def summary_table(result: SimulationResult, title: str) -> str:
     return "\n".join(lines)
 
 
-def plot_strike(result: SimulationResult, path: str, title: str) -> None:
+def plot_strike(result: SimulationResult, path: str, title: str, plant: Optional[Plant] = None) -> dict:
+    """Write the strike figure (gape; jaw-tip and tongue paths; excitation and activation) to
+    ``path``. With a ``plant`` that has a mouth the paths panel draws the head as bone (the skull
+    and palate; the lower jaw at the sketched instants, filled at the last sample with the tongue
+    as its capsules) and marks, in teal, the bone points touched at every sample with a contact
+    force > 0. Returns ``{"bones": names drawn, "contact_samples": samples with a contact}``.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -72,9 +78,12 @@ def plot_strike(result: SimulationResult, path: str, title: str) -> None:
     ax.plot(jaw[:, 0], jaw[:, 1], "o-", ms=3, label="lower-jaw tip")
     ax.plot(tip[:, 0], tip[:, 1], "s-", ms=3, label="tongue tip")
     joints = result.joint_xy_m * 1e3
-    for i in range(0, result.n_samples, max(1, result.n_samples // 8)):
+    sketched = range(0, result.n_samples, max(1, result.n_samples // 8))
+    for i in sketched:
         ax.plot(joints[i, :, 0], joints[i, :, 1], color="0.6", lw=1)
-    ax.plot([0, jaw[0, 0]], [0, 0], color="k", lw=3, label="upper jaw")
+    drawn = _strike_bones(ax, result, plant, sketched) if plant is not None else {"bones": [], "contact_samples": 0}
+    if not drawn["bones"]:
+        ax.plot([0, jaw[0, 0]], [0, 0], color="k", lw=3, label="upper jaw")
     ax.set_aspect("equal")
     ax.set_xlabel("x, anterior (mm)")
     ax.set_ylabel("y, dorsal (mm)")
@@ -92,6 +101,46 @@ def plot_strike(result: SimulationResult, path: str, title: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+    return drawn
+
+
+def _strike_bones(ax, result: SimulationResult, plant: Plant, sketched: Sequence[int]) -> dict:
+    """The bones of :func:`plot_strike`'s paths panel (mm); nothing for a plant without bones."""
+    from matplotlib.patches import Polygon
+
+    from ._bones import Bones, capsule_outline
+    from .animate import BONE_FACE, BONE_LINE, CONTACT_COLOUR, TONGUE_COLOUR, bone_scene
+
+    bones = Bones.of(plant)
+    if not len(bones):
+        return {"bones": [], "contact_samples": 0}
+    last = result.n_samples - 1
+    end = bone_scene(result, bones, last)
+    labelled = False
+    for body, name, poly in zip(bones.bodies, bones.names, end["bone_outlines_m"]):
+        label = None if labelled else "bone (last sample)"
+        ax.add_patch(Polygon(np.asarray(poly) * 1e3, closed=True, facecolor=BONE_FACE, edgecolor=BONE_LINE, lw=0.8,
+                             zorder=0.5, label=label))
+        labelled = True
+    for i in sketched:  # the moving bones at the sketched instants, as outlines
+        for body, poly in zip(bones.bodies, bones.world(result.joint_xy_m[i])):
+            if body >= 0:
+                xy = np.vstack([poly, poly[:1]]) * 1e3
+                ax.plot(xy[:, 0], xy[:, 1], color=BONE_LINE, lw=0.5, alpha=0.5, zorder=0.6)
+    # the tongue at the last sample as the capsules the contact model uses
+    jp = result.joint_xy_m[last]
+    for k, (a, b) in enumerate(zip(jp[1:-1], jp[2:]), start=1):
+        r = bones.radii[k] if k < len(bones.radii) else None
+        if r:
+            ax.add_patch(Polygon(capsule_outline(a, b, r) * 1e3, closed=True, facecolor=TONGUE_COLOUR, alpha=0.6,
+                                 edgecolor="none", zorder=0.7, label="tongue (last sample)" if k == 1 else None))
+    force = np.asarray(result.get("contact_force_n", np.zeros((result.n_samples, len(bones)))))
+    touched = np.flatnonzero((force > 0.0).any(axis=1)) if force.ndim == 2 else np.array([], dtype=int)
+    pts = [p for i in touched for hits in bone_scene(result, bones, int(i))["bone_contacts_m"] for p in hits]
+    if pts:
+        xy = np.asarray(pts) * 1e3
+        ax.plot(xy[:, 0], xy[:, 1], ".", color=CONTACT_COLOUR, ms=3, zorder=5, label="contact (F > 0)")
+    return {"bones": list(bones.names), "contact_samples": int(touched.size)}
 
 
 def cmd_strike(args: argparse.Namespace) -> int:
@@ -101,7 +150,7 @@ def cmd_strike(args: argparse.Namespace) -> int:
     print(summary_table(result, title))
     os.makedirs(args.out, exist_ok=True)
     png = os.path.join(args.out, "strike.png")
-    plot_strike(result, png, title)
+    plot_strike(result, png, title, plant=plant)
     print(f"\nwrote {png}")
     return 0
 
