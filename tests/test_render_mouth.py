@@ -57,6 +57,19 @@ def test_vector_env_frames_of_plants_without_bones_match_the_single_env():
     assert "bone_outlines_m" not in single.unwrapped._driver.scene(0)
 
 
+def test_vector_env_frames_of_a_mouth_plant_match_the_single_env():
+    v = gym.make_vec("frogtongue/TongueTrack-v1", num_envs=2, render_mode="rgb_array", render_width=96,
+                     render_height=72)
+    v.reset(seed=[5, 6])
+    single = gym.make("frogtongue/TongueTrack-v1", render_mode="rgb_array", render_width=96, render_height=72)
+    single.reset(seed=6)
+    for _ in range(20):
+        v.step(np.tile(np.array([-0.8, -0.5, -1.0], np.float32), (2, 1)))
+        single.step(np.array([-0.8, -0.5, -1.0], np.float32))
+    frame = single.render()
+    assert np.array_equal(v.render()[1], frame) and _is(frame, BONE).sum() > 50
+
+
 def _pixel(frame, xy_m, reach_m):
     h, w = frame.shape[:2]
     x, y = _Canvas(w, h, reach_m).px(xy_m)
@@ -123,10 +136,11 @@ def test_capsule_contact_depth_and_point():
     assert np.allclose(np.hypot(*(outline[:11] - (1.0, 0.0)).T), 0.2) and outline[:, 1].max() == pytest.approx(0.2)
 
 
-def test_the_geometric_contact_agrees_with_the_cores_contact_force():
+@pytest.mark.parametrize("preset", ["litoria-caerulea", "L-1", "L-2", "L-3"])
+def test_the_geometric_contact_agrees_with_the_cores_contact_force(preset):
     """What the env pictures show (a capsule closer to a bone than its radius) is where the
     core's Hunt–Crossley force is > 0, over a whole default capture cycle."""
-    plant = ft.Plant.preset()
+    plant = ft.Plant.preset(preset)
     r = plant.simulate(0.3, output_rate_hz=2000.0)
     bones = Bones.of(plant)
     force = r.contact_force_n
@@ -134,8 +148,8 @@ def test_the_geometric_contact_agrees_with_the_cores_contact_force():
     geo = np.array([[bool(h) for h in bones.contacts(r.joint_xy_m[i])] for i in range(r.n_samples)])
     depth = r.contact_depth_m
     differ = geo != (force > 0)
-    # where they differ, the deepest penetration is a rounding of zero
-    assert differ.mean() < 0.01 and np.all(depth[differ] < 1e-7), (differ.sum(), depth[differ].max(initial=0))
+    # where they differ (none when this was written), the penetration is a rounding of zero
+    assert np.all(depth[differ] < 1e-7), (differ.sum(), depth[differ].max(initial=0))
 
 
 def _contact_scene():

@@ -259,7 +259,7 @@ def _mouth_artists(ax, bones: Bones, scenes: list, result: SimulationResult) -> 
     tongue = []
     for k in range(1, result.joint_xy_m.shape[1] - 1):
         r = bones.radii[k] if k < len(bones.radii) else None
-        patch = Polygon(np.zeros((3, 2)), closed=True, facecolor=TONGUE_COLOUR, edgecolor="none", alpha=0.85, zorder=3)
+        patch = Polygon(np.zeros((3, 2)), closed=True, facecolor=TONGUE_COLOUR, edgecolor="none", zorder=3)
         ax.add_patch(patch)
         tongue.append((patch, 1e3 * r if r else 0.4))  # mm: the segment's capsule radius
     (dots,) = ax.plot([], [], "o", color=CONTACT_COLOUR, ms=3.5, zorder=6)
