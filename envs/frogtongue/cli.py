@@ -116,12 +116,9 @@ def _strike_bones(ax, result: SimulationResult, plant: Plant, sketched: Sequence
         return {"bones": [], "contact_samples": 0}
     last = result.n_samples - 1
     end = bone_scene(result, bones, last)
-    labelled = False
-    for body, name, poly in zip(bones.bodies, bones.names, end["bone_outlines_m"]):
-        label = None if labelled else "bone (last sample)"
+    for k, poly in enumerate(end["bone_outlines_m"]):
         ax.add_patch(Polygon(np.asarray(poly) * 1e3, closed=True, facecolor=BONE_FACE, edgecolor=BONE_LINE, lw=0.8,
-                             zorder=0.5, label=label))
-        labelled = True
+                             zorder=0.5, label="bone (last sample)" if k == 0 else None))
     for i in sketched:  # the moving bones at the sketched instants, as outlines
         for body, poly in zip(bones.bodies, bones.world(result.joint_xy_m[i])):
             if body >= 0:
