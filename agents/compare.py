@@ -34,7 +34,7 @@ import pathlib
 import platform
 import sys
 import time
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -45,6 +45,11 @@ SERIES = ("gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y")
 SUCCESS_TONGUE_RMSE_M = 0.002
 #: Env arguments of a trained policy that evaluation keeps: they map actions to inputs and change no reward.
 ACTION_KWARGS = ("max_excitation",)
+#: ... and the plant (a preset name or file, ``plant=``): a sweep's plant axis evaluates on the plant it trains on.
+EVAL_KWARGS = ACTION_KWARGS + ("plant",)
+#: The columns of ``results.csv``, in order (a sweep appends its own: variant, algo, env, plant).
+FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES] + [f"rmse_{k}" for k in SERIES] \
+    + ["rmse_tongue_mm", "effort", "success"]
 BUDGETS = {
     "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 24, "fit_generations": 20,
                 "gif_frames": 60},
@@ -71,18 +76,23 @@ class _Random:
         return self.rng.uniform(-1.0, 1.0, 3).astype(np.float32), None
 
 
-def rollout(policy, trial, seed: int, raw: bool = False) -> dict:
-    """One TongueTrack episode on ``trial``: return, the paths and the applied inputs per step.
+def eval_env_kwargs(policy) -> dict:
+    """Of a policy's training ``env_kwargs``, those evaluation keeps (:data:`EVAL_KWARGS`)."""
+    own = dict(getattr(policy, "env_kwargs", None) or {})
+    return {k: v for k, v in own.items() if k in EVAL_KWARGS}
+
+
+def rollout(policy, trial, seed: int, raw: bool = False, env_id: str = TRACK) -> dict:
+    """One tracking episode (``env_id``, default TongueTrack) on ``trial``: return, the paths and
+    the applied inputs per step.
 
     Every controller meets the same env (default reward, no randomization); of a policy's own
-    training ``env_kwargs`` only those of :data:`ACTION_KWARGS` are applied (the action mapping
-    it learned, which changes no reward term).
+    training ``env_kwargs`` only those of :data:`EVAL_KWARGS` are applied (the action mapping
+    it learned and the plant it was trained for, which change no reward term).
     """
     import gymnasium as gym
 
-    own = dict(getattr(policy, "env_kwargs", None) or {})
-    kw = {k: v for k, v in own.items() if k in ACTION_KWARGS}
-    env = gym.make(TRACK, trials=[trial], action_mode="raw" if raw else "normalized", **kw)
+    env = gym.make(env_id, trials=[trial], action_mode="raw" if raw else "normalized", **eval_env_kwargs(policy))
     s = env.unwrapped.observation_structure
     idx = [s[k] for k in ("gape", "jaw_tip_x", "jaw_tip_y", "tongue_tip_x", "tongue_tip_y")]
     obs, info = env.reset(seed=seed)
@@ -129,6 +139,12 @@ def score(ro: dict, trial) -> dict:
     out.update({"rmse_tongue_mm": tongue_rmse * 1e3, "effort": float(np.mean(np.sum(exc ** 2, axis=1))),
                 "success": float(tongue_rmse < SUCCESS_TONGUE_RMSE_M)})
     return out
+
+
+def evaluate_one(controller: str, policy, trial, seed: int, raw: bool = False, env_id: str = TRACK) -> tuple:
+    """One row of ``results.csv`` (controller, trial, seed, return, :func:`score`) and its rollout."""
+    ro = rollout(policy, trial, seed=seed, raw=raw, env_id=env_id)
+    return {"controller": controller, "trial": trial.id, "seed": seed, "return": ro["return"], **score(ro, trial)}, ro
 
 
 def ci95(values) -> tuple:
@@ -193,6 +209,9 @@ def _plots(out: pathlib.Path, trials, rollouts: dict, controllers) -> None:
     import matplotlib.pyplot as plt
 
     colors = {"random": "0.6", "zero": "C7", "openloop": "C1", "ppo": "C0", "sac": "C2"}
+    others = [c for c in controllers if c not in colors]  # a sweep's variants
+    colors.update({c: f"C{(3 + i) % 10}" for i, c in enumerate(others)})
+    learned = [c for c in controllers if c not in ("random", "zero")]
     fig, axes = plt.subplots(len(trials), 2, figsize=(10, 3.6 * len(trials)), squeeze=False)
     for i, tr in enumerate(trials):
         for j, (key, lab) in enumerate((("tongue_tip_xy_m", "tongue tip"), ("jaw_tip_xy_m", "jaw tip"))):
@@ -216,7 +235,7 @@ def _plots(out: pathlib.Path, trials, rollouts: dict, controllers) -> None:
     for i, tr in enumerate(trials):
         for j, lab in enumerate(("jaw torque (dyn·cm)", "GG excitation", "HG excitation")):
             ax = axes[i, j]
-            for c in ("openloop", "ppo", "sac"):
+            for c in learned:
                 ro = rollouts.get((c, tr.id))
                 if ro is None:
                     continue
@@ -230,6 +249,39 @@ def _plots(out: pathlib.Path, trials, rollouts: dict, controllers) -> None:
     fig.tight_layout()
     fig.savefig(out / "excitations.png", dpi=90)
     plt.close(fig)
+
+
+def write_outputs(outp: pathlib.Path, rows: list, controllers, settings: dict, header: str, *, trials=None,
+                  rollouts: Optional[dict] = None, fields: Sequence[str] = FIELDS, notes: str = "") -> tuple:
+    """Write the comparison's files into ``outp``; returns ``(summary, table)``.
+
+    ``results.csv`` (one row per controller × trial × seed, columns ``fields``), ``results.json``
+    (``settings``, the :func:`summarize` statistics and every row), ``table.md`` (``header``, the
+    table, then ``notes``), ``command.txt`` (``settings["command"]`` and package versions) and,
+    given the tracked ``trials`` and the seed-0 ``rollouts`` ({(controller, trial id): rollout}),
+    ``paths.png`` and ``excitations.png``. :mod:`agents.compare` and :mod:`agents.sweep` both
+    write through here, so their outputs read the same way.
+    """
+    outp.mkdir(parents=True, exist_ok=True)
+    summary = summarize(rows, controllers)
+    table = format_table(summary)
+    with open(outp / "results.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(fields))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k, "") for k in fields})
+    if trials and rollouts:
+        _plots(outp, trials, rollouts, controllers)
+    (outp / "results.json").write_text(json.dumps({"settings": settings, "summary": summary, "rows": rows}, indent=2,
+                                                  default=float) + "\n", encoding="utf-8")
+    (outp / "table.md").write_text(header + "\n\n" + table + "\n" + (f"\n{notes.rstrip()}\n" if notes else ""),
+                                   encoding="utf-8")
+    with open(outp / "command.txt", "w", encoding="utf-8") as fh:
+        fh.write(settings["command"] + "\n\n")
+        for k, v in settings["versions"].items():
+            fh.write(f"{k}: {v}\n")
+        fh.write(f"date_utc: {settings['date_utc']}\nelapsed_s: {settings['elapsed_s']:.1f}\n")
+    return summary, table
 
 
 def _result_from_rollout(ro: dict, plant):
@@ -323,21 +375,11 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
                     pol = OpenLoopEMGPolicy(fit, tr)
                 else:
                     pol = policies[(c, s)]
-                ro = rollout(pol, tr, seed=s, raw=raw)
+                row, ro = evaluate_one(c, pol, tr, s, raw=raw)
                 if s == 0:
                     rollouts[(c, tr.id)] = ro
-                rows.append({"controller": c, "trial": tr.id, "seed": s, "return": ro["return"], **score(ro, tr)})
+                rows.append(row)
         log(f"evaluated {tr.id}")
-    summary = summarize(rows, controllers)
-    table = format_table(summary)
-    fields = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES] + [f"rmse_{k}" for k in SERIES] \
-        + ["rmse_tongue_mm", "effort", "success"]
-    with open(outp / "results.csv", "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: r[k] for k in fields})
-    _plots(outp, trials, rollouts, controllers)
     gifs = []
     tr0 = trials[0]
     plant = plant_for_trial(tr0)
@@ -358,17 +400,10 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
                 "ci": "95 % Student t over seeds of the per-seed mean over held-out trials",
                 "versions": _versions(), "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
                 "elapsed_s": time.perf_counter() - t_start}
-    (outp / "results.json").write_text(json.dumps({"settings": settings, "summary": summary, "rows": rows}, indent=2,
-                                                  default=float) + "\n", encoding="utf-8")
     header = (f"held-out trials {', '.join(eval_trials)}; {seeds} seeds; PPO {b['ppo_steps']} / SAC {b['sac_steps']} "
               f"env steps per seed on {', '.join(train_trials)}; open-loop fit DE pop {b['fit_population']} × "
               f"{b['fit_generations']} generations; mean ± 95 % CI")
-    (outp / "table.md").write_text(header + "\n\n" + table + "\n", encoding="utf-8")
-    with open(outp / "command.txt", "w", encoding="utf-8") as fh:
-        fh.write(settings["command"] + "\n\n")
-        for k, v in settings["versions"].items():
-            fh.write(f"{k}: {v}\n")
-        fh.write(f"date_utc: {settings['date_utc']}\nelapsed_s: {settings['elapsed_s']:.1f}\n")
+    summary, table = write_outputs(outp, rows, controllers, settings, header, trials=trials, rollouts=rollouts)
     if verbose:
         print(header)
         print(table)

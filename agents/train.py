@@ -40,6 +40,12 @@ EVAL_TRIALS = ("L-1_t3", "L-2_t3", "L-3_t3")
 ALGOS = ("ppo", "sac")
 
 
+def is_tracking(env_id: str) -> bool:
+    """Whether ``env_id`` is a tracking task (any version of ``frogtongue/TongueTrack``): it takes
+    ``trials=`` and is scored against them; other tasks (PreyStrike) draw their own episodes."""
+    return env_id.split("/")[-1].startswith("TongueTrack-")
+
+
 def load_config(algo: str, env_id: str, path: Optional[str] = None) -> dict:
     """The RL-Zoo entry for ``env_id`` in ``path`` (default ``agents/configs/{algo}.yml``)."""
     import yaml
@@ -63,7 +69,7 @@ def trials_by_id(ids: Sequence[str]) -> list:
 
 def env_kwargs(env_id: str, trials: Optional[Sequence[str]], extra: Optional[dict] = None) -> dict:
     kw = dict(extra or {})
-    if env_id == TRACK and trials:
+    if is_tracking(env_id) and trials:
         kw["trials"] = trials_by_id(trials)
     return kw
 
@@ -141,11 +147,13 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
           eval_trials: Optional[Sequence[str]] = EVAL_TRIALS, config: Optional[str] = None,
           overrides: Optional[dict] = None, n_envs: Optional[int] = None, eval_freq: Optional[int] = None,
           checkpoints: bool = True, progress_bar: Optional[bool] = None, verbose: int = 0,
-          num_threads: Optional[int] = None) -> dict:
+          num_threads: Optional[int] = None, config_entry: Optional[dict] = None) -> dict:
     """Train and save ``DIR/model.zip`` + ``DIR/vecnormalize.pkl``; returns paths and settings.
 
     ``num_threads``: threads of the native env batch (default: all cores); the result does not
     depend on it (the batch is bit-identical on any thread count; torch runs on one thread).
+    ``config_entry``: the RL-Zoo entry itself (as :func:`load_config` returns it) instead of
+    reading ``config``; :mod:`agents.sweep` ships entries to Ray workers this way.
     """
     import torch
     from stable_baselines3 import PPO, SAC
@@ -155,13 +163,13 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     if algo not in ALGOS:
         raise ValueError(f"algo: one of {ALGOS}, got {algo!r}")
     torch.set_num_threads(1)
-    cfg = load_config(algo, env_id, config)
+    cfg = dict(config_entry) if config_entry is not None else load_config(algo, env_id, config)
     cfg.update(overrides or {})
     extra, action_init = _env_extras(cfg)
     cfg_envs, cfg_steps, normalize, policy, hyper = _hyper(cfg)
     n_envs = n_envs or cfg_envs
     timesteps = int(timesteps or cfg_steps)
-    if env_id != TRACK:
+    if not is_tracking(env_id):
         train_trials = eval_trials = None
     out_dir = pathlib.Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
