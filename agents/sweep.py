@@ -72,7 +72,7 @@ TOP_KEYS = {"name", "env", "plant", "seeds", "max_failures", "cpus_per_trial", "
             "eval_episodes", "variants"}
 VARIANT_KEYS = {"algo", "config", "timesteps", "overrides", "eval_freq"}
 #: RL-Zoo keys that agents.train reads itself (the rest must be arguments of the SB3 algorithm).
-ZOO_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "action_init"}
+ZOO_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "action_init", "callback"}
 #: Extra columns of a sweep's ``results.csv`` after the comparison's.
 SWEEP_FIELDS = FIELDS + ["variant", "algo", "env", "plant"]
 AGENTS_DIR = pathlib.Path(__file__).resolve().parent
@@ -390,6 +390,8 @@ def run_sweep(source, out: str, *, address: Optional[str] = None, num_cpus: Opti
             ray.shutdown()
     rows, failed, done, rollouts, metrics_of = [], [], 0, {}, {}
     for res in grid:
+        if not res.config:  # a trial that never reported (interrupted before it started)
+            continue
         spec = res.config["trial"]
         m = res.metrics or {}
         if res.error is not None:

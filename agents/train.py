@@ -100,14 +100,43 @@ def _hyper(cfg: dict) -> tuple:
     return n_envs, n_timesteps, normalize, policy, cfg
 
 
+#: The RL-Zoo ``callback`` entry that carries the initial action (``{INITIAL_ACTION: {action: [...]}}``).
+INITIAL_ACTION = "agents.callbacks.InitialAction"
+
+
+def _initial_action_from_callbacks(entry) -> Optional[list]:
+    """The ``action`` of the InitialAction item of an RL-Zoo ``callback`` entry (or None).
+
+    RL Zoo's format: one callback or a list, each a dotted class name or ``{name: kwargs}``.
+    agents.train runs no other callback from a config, so any other name is an error.
+    """
+    items = entry if isinstance(entry, list) else [entry]
+    action = None
+    for item in items:
+        name, kwargs = (next(iter(item.items())) if isinstance(item, dict) and len(item) == 1 else (item, {}))
+        if name != INITIAL_ACTION:
+            raise ValueError(f"callback: agents.train runs only {INITIAL_ACTION} from a config, got {item!r}")
+        if not isinstance(kwargs, dict) or set(kwargs) != {"action"}:
+            raise ValueError(f"callback: {INITIAL_ACTION} takes exactly one argument, action; got {kwargs!r}")
+        action = kwargs["action"]
+    return action
+
+
 def _env_extras(cfg: dict) -> tuple:
-    """Pop ``env_kwargs`` and ``action_init`` (not SB3 arguments) from a config entry."""
+    """Pop ``env_kwargs``, the initial action and RL-Zoo's ``callback`` (not SB3 arguments) from an entry.
+
+    The initial action is the ``action`` of the :class:`agents.callbacks.InitialAction` entry (RL-Zoo
+    format, so ``python -m rl_zoo3.train`` runs the same file) or our own key ``action_init``
+    (an override, which wins).
+    """
     extra = cfg.pop("env_kwargs", None) or {}
     if isinstance(extra, str):
         extra = eval(extra, {"dict": dict})  # RL-Zoo convention
     if "trials" in extra:
         raise ValueError("env_kwargs: give trials with --train-trials/--eval-trials, not in the config")
+    from_callback = _initial_action_from_callbacks(cfg.pop("callback")) if cfg.get("callback") else None
     init = cfg.pop("action_init", None)
+    init = from_callback if init is None else init
     if init is not None:
         init = [float(v) for v in init]
         if not all(-1.0 <= v <= 1.0 for v in init):

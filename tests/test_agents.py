@@ -61,11 +61,19 @@ def test_configs_load():
     for algo in ("ppo", "sac"):
         for env_id in ("frogtongue/TongueTrack-v0", "frogtongue/PreyStrike-v0"):
             cfg = load_config(algo, env_id)
-            assert cfg["device"] == "cpu" and cfg["normalize"] is True
-    # each ablation (docs/policies.md) is ppo.yml minus exactly the keys it names
+            # no device key: RL Zoo passes --device to the algorithm itself (agents.train: cpu)
+            assert "device" not in cfg and cfg["normalize"] is True
+    # the initial action rides in RL Zoo's own callback format, which agents.train reads
+    from agents.train import _env_extras
+
     base = load_config("ppo", "frogtongue/TongueTrack-v0")
-    dropped = {"ppo_no_action_init": {"action_init"}, "ppo_no_max_excitation": {"env_kwargs"},
-               "ppo_neither": {"action_init", "env_kwargs"}}
+    assert _env_extras(dict(base)) == ({"max_excitation": [0.4, 0.1]}, [0.0, -1.0, -1.0])
+    assert _env_extras(dict(base, action_init=[0.5, -1.0, -1.0]))[1] == [0.5, -1.0, -1.0]  # our key wins
+    with pytest.raises(ValueError, match="callback: agents.train runs only"):
+        _env_extras(dict(base, callback=["rl_zoo3.callbacks.ParallelTrainCallback"]))
+    # each ablation (docs/policies.md) is ppo.yml minus exactly the keys it names
+    dropped = {"ppo_no_action_init": {"callback"}, "ppo_no_max_excitation": {"env_kwargs"},
+               "ppo_neither": {"callback", "env_kwargs"}}
     for name, keys in dropped.items():
         cfg = load_config("ppo", "frogtongue/TongueTrack-v0", str(ROOT / "agents" / "configs" / "ablations" / f"{name}.yml"))
         assert set(base) - set(cfg) == keys and all(cfg[k] == base[k] for k in cfg), name
@@ -74,7 +82,7 @@ def test_configs_load():
     assert set(sac) - set(cfg) == {"ent_coef"} and all(cfg[k] == sac[k] for k in cfg)
     prey = load_config("ppo", "frogtongue/PreyStrike-v0")
     cfg = load_config("ppo", "frogtongue/PreyStrike-v0", str(ROOT / "agents" / "configs" / "ablations" / "ppo_neither.yml"))
-    assert set(prey) - set(cfg) == {"action_init", "env_kwargs"} and all(cfg[k] == prey[k] for k in cfg)
+    assert set(prey) - set(cfg) == {"callback", "env_kwargs"} and all(cfg[k] == prey[k] for k in cfg)
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])

@@ -1,17 +1,22 @@
-# RL-Zoo-style hyperparameters (rl_zoo3 format: one entry per env id).
+# RL Zoo hyperparameters (rl_zoo3 format: one entry per env id); the same file trains with
+# `python -m agents.train` and, from the repository root, `python -m rl_zoo3.train --algo ppo
+# --env frogtongue/TongueTrack-v0 --gym-packages frogtongue --conf-file agents/configs/ppo.yml
+# --device cpu` (docs/scaling.md). No `device:` key: RL Zoo passes --device itself (agents.train: cpu).
 # Tuned for 2 CPU cores: 8 native envs, 250-step episodes, ~5,000 env steps/s with training
 # (300k steps ~ 1 min per seed). Two settings make the strike learnable (docs/policies.md):
 #   env_kwargs.max_excitation: the action range of (GG, HG) is [0, 0.4] and [0, 0.1] of
 #     excitation (the EMG-fitted strike uses GG ~0.3, HG ~0.03; HG is ~45x GG);
-#   action_init: the untrained policy sends [0, -1, -1] (no torque, muscles silent), not SB3's
-#     mean 0 (half of each range), from which PPO never finds the tongue flip.
+#   the initial action (callback agents.callbacks.InitialAction, RL Zoo's callback format; our
+#     name for it is action_init): the untrained policy sends [0, -1, -1] (no torque, muscles
+#     silent), not SB3's mean 0 (half of each range), from which PPO never finds the tongue flip.
 frogtongue/TongueTrack-v0:
   n_envs: 8
   n_timesteps: 300000
   policy: MlpPolicy
   normalize: true
-  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
-  action_init: [0.0, -1.0, -1.0]
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
   n_steps: 500
   batch_size: 250
   n_epochs: 10
@@ -21,7 +26,6 @@ frogtongue/TongueTrack-v0:
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
-  device: cpu
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 # PreyStrike, same two settings (their effect here: docs/policies.md, "PreyStrike").
 frogtongue/PreyStrike-v0:
@@ -29,8 +33,9 @@ frogtongue/PreyStrike-v0:
   n_timesteps: 200000
   policy: MlpPolicy
   normalize: true
-  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
-  action_init: [0.0, -1.0, -1.0]
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
   n_steps: 300
   batch_size: 300
   n_epochs: 10
@@ -38,5 +43,4 @@ frogtongue/PreyStrike-v0:
   gae_lambda: 0.95
   learning_rate: 0.0005
   ent_coef: 0.0
-  device: cpu
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

@@ -1,12 +1,14 @@
-# RL-Zoo-style hyperparameters (rl_zoo3 format). Two gradient steps per vector step of 8 envs.
-# env_kwargs and action_init as in ppo.yml (the passive start: tanh(mean) = [0, -0.95, -0.95]).
+# RL Zoo hyperparameters (rl_zoo3 format; runs in rl_zoo3.train too, as ppo.yml). Two gradient steps per
+# vector step of 8 envs. env_kwargs and the initial action (callback) as in ppo.yml (the passive
+# start: tanh(mean) = [0, -0.95, -0.95]).
 frogtongue/TongueTrack-v0:
   n_envs: 8
   n_timesteps: 40000
   policy: MlpPolicy
   normalize: true
-  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
-  action_init: [0.0, -1.0, -1.0]
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
   learning_rate: 0.001
   buffer_size: 100000
   batch_size: 256
@@ -17,7 +19,6 @@ frogtongue/TongueTrack-v0:
   gradient_steps: 2
   # the entropy coefficient is learned starting from 0.01, not SB3's 1.0 (docs/policies.md)
   ent_coef: auto_0.01
-  device: cpu
   policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"
 frogtongue/PreyStrike-v0:
   n_envs: 8
@@ -32,5 +33,4 @@ frogtongue/PreyStrike-v0:
   tau: 0.02
   train_freq: 1
   gradient_steps: 1
-  device: cpu
   policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"

@@ -13,7 +13,6 @@ frogtongue/TongueTrack-v0:
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
-  device: cpu
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 frogtongue/PreyStrike-v0:
   n_envs: 8
@@ -27,5 +26,4 @@ frogtongue/PreyStrike-v0:
   gae_lambda: 0.95
   learning_rate: 0.0005
   ent_coef: 0.0
-  device: cpu
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

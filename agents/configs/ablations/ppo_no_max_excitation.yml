@@ -4,7 +4,8 @@ frogtongue/TongueTrack-v0:
   n_timesteps: 300000
   policy: MlpPolicy
   normalize: true
-  action_init: [0.0, -1.0, -1.0]
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
   n_steps: 500
   batch_size: 250
   n_epochs: 10
@@ -14,5 +15,4 @@ frogtongue/TongueTrack-v0:
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
-  device: cpu
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

@@ -4,8 +4,9 @@ frogtongue/TongueTrack-v0:
   n_timesteps: 40000
   policy: MlpPolicy
   normalize: true
-  env_kwargs: "dict(max_excitation=(0.4, 0.1))"
-  action_init: [0.0, -1.0, -1.0]
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
   learning_rate: 0.001
   buffer_size: 100000
   batch_size: 256
@@ -14,5 +15,4 @@ frogtongue/TongueTrack-v0:
   tau: 0.02
   train_freq: 1
   gradient_steps: 2
-  device: cpu
   policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"
