@@ -10,6 +10,8 @@ echo "== Python environment"
 python3 -m venv .venv
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip
-python -m pip install --quiet -e '.[test]'
+# test: the suite's own needs; scale: Ray Tune/RLlib, RL Zoo and Optuna (tests/test_sweep.py, test_zoo.py,
+# test_rllib.py run on a local Ray with 2 CPUs)
+python -m pip install --quiet -e '.[test,scale]'
 echo "== pytest"
 python -m pytest -q -p no:cacheprovider "$@"
