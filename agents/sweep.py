@@ -295,6 +295,7 @@ def run_trial(spec: dict, out: str) -> dict:
 
 def _trainable(config: dict) -> None:
     """The Tune function trainable: one trial, reported once with its policy as the checkpoint."""
+    import ray
     from ray import tune
 
     spec = config["trial"]
@@ -305,7 +306,8 @@ def _trainable(config: dict) -> None:
         metrics = {"rows_json": json.dumps(res["rows"], default=float),
                    "rollouts_json": json.dumps(res["rollouts"]) if spec["seed"] == min(config["seeds"]) else "{}",
                    "train_eval_s": time.perf_counter() - t0, "started_utc": started, "pid": os.getpid(),
-                   "node": os.uname().nodename, "mean_return": float(np.mean([r["return"] for r in res["rows"]]))}
+                   "node": os.uname().nodename, "node_id": ray.get_runtime_context().get_node_id(),
+                   "mean_return": float(np.mean([r["return"] for r in res["rows"]]))}
         tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(tmp))
 
 
@@ -401,7 +403,8 @@ def run_sweep(source, out: str, *, address: Optional[str] = None, num_cpus: Opti
                            "error": _error_line(res.error)})
         elif "rows_json" in m:
             done += 1
-            metrics_of[spec["folder"]] = {k: m[k] for k in ("started_utc", "pid", "node", "train_eval_s", "mean_return")}
+            metrics_of[spec["folder"]] = {k: m[k] for k in ("started_utc", "pid", "node", "node_id", "train_eval_s",
+                                                          "mean_return")}
             rows += json.loads(m["rows_json"])
             for tid, ro in json.loads(m.get("rollouts_json") or "{}").items():
                 rollouts[(spec["controller"], tid)] = {k: np.asarray(v) for k, v in ro.items()}
