@@ -3,8 +3,8 @@
     python -m agents.evaluate DIR [--episodes N] [--seed S] [--trials L-1_t3,...] [--json FILE]
 
 The env is the one the policy was trained on (``train.json``), with its default reward and no
-randomization; of the training ``env_kwargs`` only the action mapping (``max_excitation``) is
-kept, as in :mod:`agents.compare`. TongueTrack: each episode tracks one of ``--trials``
+randomization; of the training ``env_kwargs`` only the action mapping (``max_excitation``) and
+the plant (``plant``, set by a sweep's plant axis) are kept, as in :mod:`agents.compare`. TongueTrack: each episode tracks one of ``--trials``
 (default: the held-out trials, cycled); PreyStrike: each episode draws a fresh prey (reset seed
 ``S + episode``). Prints mean ± 95 % CI (Student t over episodes) of the return, the success
 rate (PreyStrike: contact; TongueTrack: tongue-tip RMSE below 2 mm at the reference's frames,
@@ -21,7 +21,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .compare import ACTION_KWARGS, ci95, rollout, score
+from .compare import ci95, eval_env_kwargs, rollout, score
 from .train import EVAL_TRIALS, PREY, TRACK, LoadedPolicy, trials_by_id
 
 
@@ -47,8 +47,7 @@ def evaluate(folder, episodes: int = 30, seed: int = 0, trials: Optional[Sequenc
             rows.append({"episode": k, "trial": tr.id, "return": ro["return"], "success": sc["success"],
                          "length": len(ro["inputs"]), "r2_gape": sc["r2_gape"], "rmse_tongue_mm": sc["rmse_tongue_mm"]})
     elif env_id == PREY:
-        kw = {k: v for k, v in policy.env_kwargs.items() if k in ACTION_KWARGS}
-        env = gym.make(PREY, **kw)
+        env = gym.make(PREY, **eval_env_kwargs(policy))
         for k in range(episodes):
             obs, info = env.reset(seed=seed + k)
             prey = (info["prey_x_m"], info["prey_y_m"])

@@ -43,7 +43,7 @@ The sweep file (YAML; unknown keys are errors naming the key)::
         eval_freq: null           # as agents.train (null: 4 evaluations; 0: none)
 
 Trials = variants × env ids × plants × seeds; a row's ``controller`` is the variant label, with
-the env id and plant appended when those axes have more than one value.
+the env id and ``[plant]`` (``[default]`` for null) appended when those axes have more than one value.
 """
 
 from __future__ import annotations
@@ -215,7 +215,7 @@ def load_sweep(source) -> dict:
                                          "timesteps": ts, "overrides": overrides, "eval_freq": ef, "entries": entries}
     trials = []
     for (label, v), env_id, plant, seed in itertools.product(resolved_variants.items(), envs, plants, seeds):
-        ctrl = label + (f" {env_id}" if len(envs) > 1 else "") + (f" [{plant}]" if len(plants) > 1 else "")
+        ctrl = label + (f" {env_id}" if len(envs) > 1 else "") + (f" [{plant or 'default'}]" if len(plants) > 1 else "")
         trials.append({"controller": ctrl, "variant": label, "algo": v["algo"], "env": env_id, "plant": plant,
                        "seed": seed, "timesteps": v["timesteps"], "overrides": v["overrides"],
                        "eval_freq": v["eval_freq"], "config": v["config"], "config_entry": v["entries"][env_id],
@@ -367,8 +367,7 @@ def run_sweep(source, out: str, *, address: Optional[str] = None, num_cpus: Opti
     if started_ray:
         ray.init(address=address, num_cpus=num_cpus if address is None else None, include_dashboard=False,
                  log_to_driver=verbose, configure_logging=True, logging_level="WARNING",
-                 runtime_env={"py_modules": [str(AGENTS_DIR)],
-                              "env_vars": {"OMP_NUM_THREADS": "1", "TUNE_DISABLE_AUTO_CALLBACK_LOGGERS": "1"}})
+                 runtime_env={"py_modules": [str(AGENTS_DIR)], "env_vars": {"OMP_NUM_THREADS": "1"}})
     try:
         attempts = _Attempts.callback()
         trainable = tune.with_resources(_trainable, {"cpu": sweep["cpus_per_trial"]})

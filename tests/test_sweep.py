@@ -172,3 +172,38 @@ def test_shipped_sweeps_resolve():
     assert "callback" not in ablation["config_entry"]  # the ablation file, not ppo.yml, was read
     scaling = load_sweep(ROOT / "agents" / "configs" / "sweeps" / "scaling.yml")
     assert len(scaling["trials"]) == 4
+
+
+def test_trial_on_a_prey_env_and_a_plant_axis_without_ray(tmp_path):
+    """run_trial (what each Tune trial runs) on PreyStrike (fresh episodes) and on a preset plant."""
+    import math
+
+    from agents.sweep import run_trial
+    from agents.train import PREY
+
+    tiny = {"algo": "ppo", "timesteps": 128, "eval_freq": 0, "overrides": {"n_steps": 16, "batch_size": 64,
+                                                                         "n_epochs": 1, "n_envs": 8}}
+    sweep = load_sweep({"env": [PREY, TRACK], "plant": [None, "L-3"], "seeds": [3], "eval_episodes": 2,
+                        "eval_trials": ["L-1_t3"], "variants": {"ppo": tiny}})
+    assert [t["controller"] for t in sweep["trials"]] == [
+        f"ppo {PREY} [default]", f"ppo {PREY} [L-3]", f"ppo {TRACK} [default]", f"ppo {TRACK} [L-3]"]
+    prey = sweep["trials"][1]
+    res = run_trial(prey, str(tmp_path / "prey"))
+    assert [r["trial"] for r in res["rows"]] == ["episode_0", "episode_1"] and res["rollouts"] == {}
+    for r in res["rows"]:
+        assert r["env"] == PREY and r["plant"] == "L-3" and r["seed"] == 3
+        assert r["success"] in (0.0, 1.0) and r["effort"] >= 0.0 and math.isnan(r["r2_gape"])
+    saved = json.loads((tmp_path / "prey" / "train.json").read_text())
+    assert saved["env_kwargs"] == {"max_excitation": [0.4, 0.1], "plant": "L-3"}  # the config's, plus the plant
+    # the evaluation used that plant: the same policy on the default plant scores differently
+    from agents.sweep import episode_rows
+    from agents.train import LoadedPolicy
+
+    pol = LoadedPolicy(tmp_path / "prey")
+    assert episode_rows("x", pol, PREY, 3, 2)[0]["return"] == res["rows"][0]["return"]
+    pol.env_kwargs.pop("plant")
+    assert episode_rows("x", pol, PREY, 3, 2)[0]["return"] != res["rows"][0]["return"]
+    track = sweep["trials"][3]
+    res = run_trial(track, str(tmp_path / "track"))
+    assert [r["trial"] for r in res["rows"]] == ["L-1_t3"] and set(res["rollouts"]) == {"L-1_t3"}
+    assert res["rows"][0]["plant"] == "L-3" and math.isfinite(res["rows"][0]["r2_gape"])
