@@ -311,24 +311,21 @@ def _trainable(config: dict) -> None:
         tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(tmp))
 
 
-class _Attempts:
-    """Counts each trial's failures (Tune retries it up to ``max_failures`` times)."""
+def _attempts_callback():
+    """A Tune callback that records each trial's failure count (Tune retries up to ``max_failures``)."""
+    from ray import tune
 
-    @staticmethod
-    def callback():
-        from ray import tune
+    class AttemptsCallback(tune.Callback):
+        def __init__(self) -> None:
+            self.failures: dict = {}
 
-        class AttemptsCallback(tune.Callback):
-            def __init__(self) -> None:
-                self.failures: dict = {}
+        def on_trial_recover(self, iteration, trials, trial, **info):
+            self.failures[trial.config["trial"]["folder"]] = trial.num_failures
 
-            def on_trial_recover(self, iteration, trials, trial, **info):
-                self.failures[trial.config["trial"]["folder"]] = trial.num_failures
+        def on_trial_error(self, iteration, trials, trial, **info):
+            self.failures[trial.config["trial"]["folder"]] = trial.num_failures
 
-            def on_trial_error(self, iteration, trials, trial, **info):
-                self.failures[trial.config["trial"]["folder"]] = trial.num_failures
-
-        return AttemptsCallback()
+    return AttemptsCallback()
 
 
 def _error_line(err) -> str:
@@ -369,7 +366,7 @@ def run_sweep(source, out: str, *, address: Optional[str] = None, num_cpus: Opti
                  log_to_driver=verbose, configure_logging=True, logging_level="WARNING",
                  runtime_env={"py_modules": [str(AGENTS_DIR)], "env_vars": {"OMP_NUM_THREADS": "1"}})
     try:
-        attempts = _Attempts.callback()
+        attempts = _attempts_callback()
         trainable = tune.with_resources(_trainable, {"cpu": sweep["cpus_per_trial"]})
         run_config = tune.RunConfig(name=sweep["name"], storage_path=str(storage), verbose=0,
                                     failure_config=tune.FailureConfig(max_failures=sweep["max_failures"]),
