@@ -341,7 +341,9 @@ def run_sweep(source, out: str, *, address: Optional[str] = None, num_cpus: Opti
     Returns ``{"status": "complete" | "interrupted", "rows", "failed", "summary", "table",
     "trials": {folder: metrics}}``. On ``"interrupted"`` (Ctrl+C, or a callback that stops the
     experiment) nothing but Tune's state is written: the same call resumes it. ``callbacks``
-    are extra Tune callbacks (tests use one to interrupt).
+    are extra Tune callbacks (tests use one to interrupt). If Ray is already initialized in this
+    process it is used as it is (and left running); its ``runtime_env`` must then make
+    ``agents`` importable on the workers, as the one set here does.
     """
     import ray
     from ray import tune

@@ -15,8 +15,9 @@ if str(ROOT) not in sys.path:
 
 from agents.train import TRACK  # noqa: E402  (the env id every test here uses)
 
+#: The command of docs/scaling.md as it stands; the tests add only a budget, a seed and a log folder.
 ZOO = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", TRACK, "--gym-packages", "frogtongue",
-       "--conf-file", "agents/configs/ppo.yml", "--device", "cpu", "--vec-env", "dummy"]
+       "--conf-file", "agents/configs/ppo.yml"]
 
 
 def zoo(args, tmp_path) -> str:
