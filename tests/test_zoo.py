@@ -15,6 +15,8 @@ if str(ROOT) not in sys.path:
 
 from agents.train import TRACK  # noqa: E402  (the env id every test here uses)
 
+NAME = TRACK.replace("/", "-")  # RL Zoo's folder and file name for the env id
+
 #: The command of docs/scaling.md as it stands; the tests add only a budget, a seed and a log folder.
 ZOO = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", TRACK, "--gym-packages", "frogtongue",
        "--conf-file", "agents/configs/ppo.yml"]
@@ -33,9 +35,9 @@ def test_rl_zoo_trains_with_our_config_and_initial_action(tmp_path):
     out = zoo(["-n", "512", "--seed", "0", "--eval-freq", "-1",
                "-params", "n_envs:2", "n_steps:128", "batch_size:64", "n_epochs:1"], tmp_path)
     assert "env_kwargs={'max_excitation': [0.4, 0.1]}" in out  # our env_kwargs reached the env
-    (run,) = (tmp_path / "logs" / "ppo").glob("frogtongue-TongueTrack-v0_*")
-    model = PPO.load(run / "frogtongue-TongueTrack-v0.zip", device="cpu")
-    assert (run / "frogtongue-TongueTrack-v0" / "vecnormalize.pkl").exists()  # normalize: true
+    (run,) = (tmp_path / "logs" / "ppo").glob(f"{NAME}_*")
+    model = PPO.load(run / f"{NAME}.zip", device="cpu")
+    assert (run / NAME / "vecnormalize.pkl").exists()  # normalize: true
     # The InitialAction callback ran: after 4 small gradient steps the mean action is still the
     # passive [0, -1, -1] wherever the (normalized) observation is, not SB3's initial 0.
     obs = np.random.default_rng(0).normal(0.0, 1.0, (32,) + model.observation_space.shape).astype(np.float32)
@@ -50,7 +52,7 @@ def test_rl_zoo_optuna_tuning_runs_trials(tmp_path):
                "--seed", "2", "-n", "1000", "--n-evaluations", "1", "--eval-episodes", "1", "--no-optim-plots",
                "-params", "n_envs:2"], tmp_path)
     assert "Number of finished trials:  2" in out
-    (report,) = (tmp_path / "logs" / "ppo").glob("report_frogtongue-TongueTrack-v0_2-trials-1000-random-none_*.csv")
+    (report,) = (tmp_path / "logs" / "ppo").glob(f"report_{NAME}_2-trials-1000-random-none_*.csv")
     with open(report, newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 2 and {r["state"] for r in rows} == {"COMPLETE"}
