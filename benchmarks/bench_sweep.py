@@ -57,8 +57,10 @@ def main(argv=None) -> int:
     for w, n, wall, pt in rows:
         print(f"| {w} | {n} | {wall:.1f} | {pt:.1f} | {rows[0][2] / wall:.2f}x |")
     print(f"result rows identical across worker counts: {same}")
-    print(f"1-minute load average before / after: {load_before:.2f} / {os.getloadavg()[0]:.2f} "
-          f"(above the CPU count, other processes were competing for the cores)")
+    load_after = os.getloadavg()[0]
+    busy = max(load_before, load_after) > (os.cpu_count() or 1)
+    print(f"1-minute load average before / after: {load_before:.2f} / {load_after:.2f}"
+          + (" (above the CPU count: other processes were competing for the cores)" if busy else ""))
     return 0 if same else 1
 
 
