@@ -4,9 +4,9 @@
 
 The env is the one the policy was trained on (``train.json``), with its default reward and no
 randomization; of the training ``env_kwargs`` only the action mapping (``max_excitation``) and
-the plant (``plant``, set by a sweep's plant axis) are kept, as in :mod:`agents.compare`. TongueTrack: each episode tracks one of ``--trials``
-(default: the held-out trials, cycled); PreyStrike: each episode draws a fresh prey (reset seed
-``S + episode``). Prints mean ± 95 % CI (Student t over episodes) of the return, the success
+the plant (``plant``, set by a sweep's plant axis) are kept, as in :mod:`agents.compare`.
+TongueTrack: each episode tracks one of ``--trials`` (default: the held-out trials, cycled);
+PreyStrike: each episode draws a fresh prey (reset seed ``S + episode``). Prints mean ± 95 % CI (Student t over episodes) of the return, the success
 rate (PreyStrike: contact; TongueTrack: tongue-tip RMSE below 2 mm at the reference's frames,
 see :func:`agents.compare.score`) and the episode length.
 """

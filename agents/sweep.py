@@ -110,7 +110,8 @@ def _check_overrides(algo: str, overrides: dict, field: str) -> None:
     allowed = set(inspect.signature({"ppo": PPO, "sac": SAC}[algo].__init__).parameters) - {"self", "env"}
     bad = sorted(set(overrides) - allowed - ZOO_KEYS)
     if bad:
-        raise SweepError(f"{field}: unknown key(s) {bad} for {algo} (SB3 {algo.upper()} arguments or {sorted(ZOO_KEYS)})")
+        raise SweepError(f"{field}: unknown key(s) {bad} for {algo} "
+                         f"(SB3 {algo.upper()} arguments or {sorted(ZOO_KEYS)})")
 
 
 def _label(name: str) -> str:
@@ -424,7 +425,8 @@ def run_sweep(source, out: str, *, address: Optional[str] = None, num_cpus: Opti
     rows.sort(key=lambda r: (order.index(r["controller"]), r["seed"], r["trial"]))
     notes = ""
     if failed:
-        notes = f"failed trials (each tried {sweep['max_failures'] + 1} times, max_failures = {sweep['max_failures']}):\n\n"
+        notes = (f"failed trials (each tried {sweep['max_failures'] + 1} times, "
+                 f"max_failures = {sweep['max_failures']}):\n\n")
         notes += "| controller | seed | attempts | error |\n|---|---|---|---|\n"
         notes += "\n".join(f"| {f['controller']} | {f['seed']} | {f['attempts']} | {f['error'].replace('|', '/')} |"
                            for f in failed)
