@@ -207,3 +207,24 @@ def test_trial_on_a_prey_env_and_a_plant_axis_without_ray(tmp_path):
     res = run_trial(track, str(tmp_path / "track"))
     assert [r["trial"] for r in res["rows"]] == ["L-1_t3"] and set(res["rollouts"]) == {"L-1_t3"}
     assert res["rows"][0]["plant"] == "L-3" and math.isfinite(res["rows"][0]["r2_gape"])
+
+
+def test_sweep_on_a_two_node_cluster_via_address(tmp_path, compare_quick, no_ray_left):
+    """``--address``: a head and a worker node (one CPU each, on this host), as docs/scaling.md
+    starts them with ``ray start``; the two trials run one per node and give the same rows."""
+    from ray.cluster_utils import Cluster
+
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
+    try:
+        cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes()
+        out = tmp_path / "sweep"
+        assert main([str(QUICK), "--out", str(out), "--address", cluster.address]) == 0
+    finally:
+        cluster.shutdown()
+    data = json.loads((out / "results.json").read_text())
+    nodes = {m["node_id"] for m in data["settings"]["trials"].values()}
+    assert len(nodes) == 2, data["settings"]["trials"]  # one trial per node
+    want = by_key(compare_quick)
+    assert {k: r["return"] for k, r in by_key(read_rows(out / "results.csv")).items()} == \
+        {k: r["return"] for k, r in want.items()}
