@@ -40,6 +40,12 @@ EVAL_TRIALS = ("L-1_t3", "L-2_t3", "L-3_t3")
 ALGOS = ("ppo", "sac")
 
 
+def is_tracking(env_id: str) -> bool:
+    """Whether ``env_id`` is a tracking task (any version of ``frogtongue/TongueTrack``): it takes
+    ``trials=`` and is scored against them; other tasks (PreyStrike) draw their own episodes."""
+    return env_id.split("/")[-1].startswith("TongueTrack-")
+
+
 def load_config(algo: str, env_id: str, path: Optional[str] = None) -> dict:
     """The RL-Zoo entry for ``env_id`` in ``path`` (default ``agents/configs/{algo}.yml``)."""
     import yaml
@@ -63,7 +69,7 @@ def trials_by_id(ids: Sequence[str]) -> list:
 
 def env_kwargs(env_id: str, trials: Optional[Sequence[str]], extra: Optional[dict] = None) -> dict:
     kw = dict(extra or {})
-    if env_id == TRACK and trials:
+    if is_tracking(env_id) and trials:
         kw["trials"] = trials_by_id(trials)
     return kw
 
@@ -94,14 +100,43 @@ def _hyper(cfg: dict) -> tuple:
     return n_envs, n_timesteps, normalize, policy, cfg
 
 
+#: The RL-Zoo ``callback`` entry that carries the initial action (``{INITIAL_ACTION: {action: [...]}}``).
+INITIAL_ACTION = "agents.callbacks.InitialAction"
+
+
+def _initial_action_from_callbacks(entry) -> Optional[list]:
+    """The ``action`` of the InitialAction item of an RL-Zoo ``callback`` entry (or None).
+
+    RL Zoo's format: one callback or a list, each a dotted class name or ``{name: kwargs}``.
+    agents.train runs no other callback from a config, so any other name is an error.
+    """
+    items = entry if isinstance(entry, list) else [entry]
+    action = None
+    for item in items:
+        name, kwargs = (next(iter(item.items())) if isinstance(item, dict) and len(item) == 1 else (item, {}))
+        if name != INITIAL_ACTION:
+            raise ValueError(f"callback: agents.train runs only {INITIAL_ACTION} from a config, got {item!r}")
+        if not isinstance(kwargs, dict) or set(kwargs) != {"action"}:
+            raise ValueError(f"callback: {INITIAL_ACTION} takes exactly one argument, action; got {kwargs!r}")
+        action = kwargs["action"]
+    return action
+
+
 def _env_extras(cfg: dict) -> tuple:
-    """Pop ``env_kwargs`` and ``action_init`` (not SB3 arguments) from a config entry."""
+    """Pop ``env_kwargs``, the initial action and RL-Zoo's ``callback`` (not SB3 arguments) from an entry.
+
+    The initial action is the ``action`` of the :class:`agents.callbacks.InitialAction` entry (RL-Zoo
+    format, so ``python -m rl_zoo3.train`` runs the same file) or our own key ``action_init``
+    (an override, which wins).
+    """
     extra = cfg.pop("env_kwargs", None) or {}
     if isinstance(extra, str):
         extra = eval(extra, {"dict": dict})  # RL-Zoo convention
     if "trials" in extra:
         raise ValueError("env_kwargs: give trials with --train-trials/--eval-trials, not in the config")
+    from_callback = _initial_action_from_callbacks(cfg.pop("callback")) if cfg.get("callback") else None
     init = cfg.pop("action_init", None)
+    init = from_callback if init is None else init
     if init is not None:
         init = [float(v) for v in init]
         if not all(-1.0 <= v <= 1.0 for v in init):
@@ -141,11 +176,13 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
           eval_trials: Optional[Sequence[str]] = EVAL_TRIALS, config: Optional[str] = None,
           overrides: Optional[dict] = None, n_envs: Optional[int] = None, eval_freq: Optional[int] = None,
           checkpoints: bool = True, progress_bar: Optional[bool] = None, verbose: int = 0,
-          num_threads: Optional[int] = None) -> dict:
+          num_threads: Optional[int] = None, config_entry: Optional[dict] = None) -> dict:
     """Train and save ``DIR/model.zip`` + ``DIR/vecnormalize.pkl``; returns paths and settings.
 
     ``num_threads``: threads of the native env batch (default: all cores); the result does not
     depend on it (the batch is bit-identical on any thread count; torch runs on one thread).
+    ``config_entry``: the RL-Zoo entry itself (as :func:`load_config` returns it) instead of
+    reading ``config``; :mod:`agents.sweep` ships entries to Ray workers this way.
     """
     import torch
     from stable_baselines3 import PPO, SAC
@@ -155,13 +192,13 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     if algo not in ALGOS:
         raise ValueError(f"algo: one of {ALGOS}, got {algo!r}")
     torch.set_num_threads(1)
-    cfg = load_config(algo, env_id, config)
+    cfg = dict(config_entry) if config_entry is not None else load_config(algo, env_id, config)
     cfg.update(overrides or {})
     extra, action_init = _env_extras(cfg)
     cfg_envs, cfg_steps, normalize, policy, hyper = _hyper(cfg)
     n_envs = n_envs or cfg_envs
     timesteps = int(timesteps or cfg_steps)
-    if env_id != TRACK:
+    if not is_tracking(env_id):
         train_trials = eval_trials = None
     out_dir = pathlib.Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -23,7 +23,9 @@ step "Python environment"
 python3 -m venv .venv
 . .venv/bin/activate
 python -m pip install --quiet --upgrade pip
-python -m pip install --quiet -e '.[test]'
+# test: the suite's own needs; scale: Ray Tune/RLlib, RL Zoo and Optuna (tests/test_sweep.py, test_zoo.py,
+# test_rllib.py run on a local Ray with 2 CPUs)
+python -m pip install --quiet -e '.[test,scale]'
 step "pytest"
 python -m pytest -q -p no:cacheprovider "$@"
 step "mypy.stubtest frogtongue._native (the .pyi matches the binding)"
