@@ -169,3 +169,19 @@ def test_bad_mouth_parameters_raise_parameter_errors():
     d["contact"]["force_at_reference_depth_n"] = -1.0
     with pytest.raises(frogtongue.ParameterError, match=r"contact\.force_at_reference_depth_n"):
         Plant.from_dict(d)
+
+
+def test_the_closing_jaw_cannot_close_through_a_tongue_caught_between_the_jaws():
+    # Mouth 20 deg open, the tongue standing up out of it across the gape, muscles silent, the
+    # full closing torque on the jaw: the bones push the tongue out of the way or hold the jaw
+    # open; nowhere does a tongue point sink more than 0.2 mm into bone.
+    plant = Plant.preset()
+    y0 = plant.initial_state().copy()
+    y0[:4] = [-0.35, 1.135, 0.0, 0.0]  # the tongue at 45 deg, passing 2 mm under the upper-jaw tip
+    r = plant.simulate(0.08, start_time_s=0.0, initial_state=y0, excitation={"gg": 0.0, "hg": 0.0},
+                       pulses=[{"onset_s": 0.0, "torque_n_m": 1e-4}], output_rate_hz=2000.0)
+    assert r.contact_force_n.max() > 1e-3, "the tongue must be caught by bone"
+    thin = type("R", (), {"n_samples": r.n_samples // 4, "joint_xy_m": r.joint_xy_m[::4],
+                          "theta_rad": r.theta_rad[::4]})
+    assert deepest_penetration_m(plant, thin) < 2e-4
+    assert r.contact_depth_m.max() < 2e-4
