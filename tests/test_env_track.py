@@ -53,7 +53,7 @@ def test_registered_quietly_on_import_and_registration_is_idempotent():
             "print(sorted(k for k in gymnasium.registry if k.startswith('frogtongue/')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stderr == ""
-    assert out.stdout.strip() == ("['frogtongue/PreyStrike-v0', 'frogtongue/PreyStrike-v1', "
+    assert out.stdout.strip() == ("['frogtongue/PreyCapture-v0', 'frogtongue/PreyStrike-v0', 'frogtongue/PreyStrike-v1', "
                                   "'frogtongue/TongueTrack-v0', 'frogtongue/TongueTrack-v1']")
     spec = gym.spec(ENV_ID)
     assert spec.vector_entry_point == "frogtongue.envs.vector:TongueTrackVectorEnv"
