@@ -51,10 +51,15 @@ def load_config(algo: str, env_id: str, path: Optional[str] = None) -> dict:
     return dict(cfg[env_id])
 
 
+#: The agents train and compare on TongueTrack-v0 (the 2001 model), so on its reference set:
+#: frogtongue.synth v1 (data/trials-mallett-2001), not the mouth plant's default set.
+TRIAL_FAMILY = "mallett-2001"
+
+
 def trials_by_id(ids: Sequence[str]) -> list:
     import frogtongue
 
-    have = {t.id: t for t in frogtongue.load_trials()}
+    have = {t.id: t for t in frogtongue.load_trials(family=TRIAL_FAMILY)}
     missing = [i for i in ids if i not in have]
     if missing:
         raise KeyError(f"unknown trial(s) {missing}; shipped: {sorted(have)}")

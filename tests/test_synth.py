@@ -1,5 +1,6 @@
-"""The synthetic reference set (frogtongue.synth, docs/data.md): determinism, the shipped files,
-their format, the calibration windows, the noise levels and the CLI."""
+"""The synthetic reference set of the 2001 model (frogtongue.synth v1, data/trials-mallett-2001,
+docs/data.md): determinism, the shipped files, their format, the calibration windows, the noise
+levels and the CLI. The mouth plant's set (v2, data/trials, the default) is tests/test_synth_v2.py."""
 
 import dataclasses
 import re
@@ -18,7 +19,9 @@ KIN_HEADER = ("time_s,gape_deg,jaw_tip_x_mm,jaw_tip_y_mm,tongue_tip_x_mm,tongue_
               "upper_jaw_tip_x_mm,upper_jaw_tip_y_mm,prey_x_mm,prey_y_mm")
 EMG_HEADER = "time_s,gg_v,hg_v,dm_v,ampl_v"
 OTHER_SEED = 7
-REGENERATE = "if the change is intended, regenerate the set with `frogtongue synth --force` and update docs/data.md"
+REGENERATE = ("if the change is intended, regenerate the set with `frogtongue synth --version v1 --force` and update "
+              "docs/data.md")
+V1 = "mallett-2001"
 
 
 def _files(root: Path) -> dict:
@@ -29,7 +32,7 @@ def _files(root: Path) -> dict:
 def regenerated(tmp_path_factory):
     """The shipped seed regenerated into a temporary folder (with the trials it returns)."""
     root = tmp_path_factory.mktemp("shipped-seed")
-    made = synth.generate_set(root, seed=synth.DEFAULT_SEED)
+    made = synth.generate_set(root, seed=synth.DEFAULT_SEED, version="v1")
     return root, made
 
 
@@ -37,14 +40,14 @@ def regenerated(tmp_path_factory):
 def other_seed_twice(tmp_path_factory):
     """Another seed, generated twice: once through the CLI, once through the API."""
     a, b = tmp_path_factory.mktemp("seed-a"), tmp_path_factory.mktemp("seed-b")
-    assert main(["synth", "--out", str(a), "--seed", str(OTHER_SEED)]) == 0
-    synth.generate_set(b, seed=OTHER_SEED)
+    assert main(["synth", "--version", "v1", "--out", str(a), "--seed", str(OTHER_SEED)]) == 0
+    synth.generate_set(b, seed=OTHER_SEED, params=synth.SynthParams())
     return a, b
 
 
 @pytest.fixture(scope="module")
 def shipped():
-    return frogtongue.load_trials()
+    return frogtongue.load_trials(family=V1)
 
 
 # --------------------------------------------------------------------------------------------
@@ -68,7 +71,8 @@ def test_a_different_seed_gives_different_data(other_seed_twice, regenerated):
 
 def test_regenerating_reproduces_the_committed_set_byte_for_byte(regenerated):
     root, _ = regenerated
-    committed = reference_folder()
+    committed = reference_folder(V1)
+    assert committed.name == "trials-mallett-2001"
     assert sorted(p.name for p in committed.iterdir() if p.is_dir()) == sorted(synth.TRIAL_IDS)
     for tid in synth.TRIAL_IDS:
         assert sorted(p.name for p in (committed / tid).iterdir()) == sorted(FILES), tid
@@ -80,26 +84,26 @@ def test_regenerating_reproduces_the_committed_set_byte_for_byte(regenerated):
 def test_the_writer_refuses_to_overwrite_without_force(other_seed_twice, capsys):
     a, _ = other_seed_twice
     before = _files(a)
-    assert main(["synth", "--out", str(a), "--seed", "1"]) == 2
+    assert main(["synth", "--version", "v1", "--out", str(a), "--seed", "1"]) == 2
     assert "already holds a trial" in capsys.readouterr().err
     assert _files(a) == before
     with pytest.raises(FileExistsError):
-        synth.generate_set(a, seed=1)
+        synth.generate_set(a, seed=1, version="v1")
 
 
 def test_cli_prints_the_calibration_table(tmp_path, capsys, regenerated):
     # --force over an existing copy of the shipped seed: same bytes, and the table is printed.
     root, _ = regenerated
     before = _files(root)
-    assert main(["synth", "--out", str(root), "--force"]) == 0
+    assert main(["synth", "--version", "v1", "--out", str(root), "--force"]) == 0
     out = capsys.readouterr().out
-    assert f"wrote 9 synthetic trials ({synth.GENERATOR}, seed {synth.DEFAULT_SEED})" in out
+    assert f"wrote 9 synthetic trials ({synth.GENERATOR}, plant family {V1}, seed {synth.DEFAULT_SEED})" in out
     assert synth.calibration_table(frogtongue.load_trials(root)) in out
     assert _files(root) == before
 
 
 def test_the_set_is_small():
-    total = sum(p.stat().st_size for p in reference_folder().rglob("*") if p.is_file())
+    total = sum(p.stat().st_size for p in reference_folder(V1).rglob("*") if p.is_file())
     assert total < 15e6, f"the shipped set is {total / 1e6:.1f} MB"
 
 
@@ -119,7 +123,8 @@ def test_shipped_set_loads_and_validates(shipped):
         assert t.is_synthetic and t.provenance["generator"] == synth.GENERATOR == "frogtongue.synth v1"
         assert t.provenance["seed"] == synth.DEFAULT_SEED
         assert "synthetic" in t.provenance["notes"].lower() and "not measured" in t.provenance["notes"]
-        assert t.provenance["parameters"] == synth.SynthParams().to_dict()
+        assert t.provenance["parameters"] == synth.SynthParams().to_dict() == synth.default_params("v1").to_dict()
+        assert synth.trial_windows(t) is synth.WINDOWS
         # 120 Hz kinematics from -25 ms to 225 ms, with a frame at t = 0
         assert t.frame_rate_hz == 120.0 and t.n_frames == 31
         assert np.allclose(np.diff(t.time_s), 1 / 120, rtol=1e-3)
@@ -283,5 +288,5 @@ def test_emg_noise_quantization_and_bursts(shipped):
 
 def test_docs_state_the_generator_parameters():
     doc = (Path(__file__).resolve().parents[1] / "docs" / "data.md").read_text(encoding="utf-8")
-    missing = [f.name for f in dataclasses.fields(synth.SynthParams) if not re.search(rf"`{f.name}`", doc)]
+    missing = [f.name for f in dataclasses.fields(synth.SynthParamsV2) if not re.search(rf"`{f.name}`", doc)]
     assert not missing, f"docs/data.md does not describe: {missing}"

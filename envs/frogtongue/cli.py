@@ -24,6 +24,7 @@ import numpy as np
 from .errors import FrogtongueError
 from .plant import PRESETS, Plant
 from .result import SimulationResult
+from .trial import REFERENCE_FOLDERS
 
 
 def _load_plant(args: argparse.Namespace) -> Plant:
@@ -118,15 +119,26 @@ def cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
-def _find_trial(trial_id: str, folder: Optional[str]):
+def _load_set(folder: Optional[str], family: Optional[str] = None) -> list:
+    """The trials of ``folder``, else the shipped reference set of plant ``family`` (default the
+    mouth plant's, frogtongue.synth v2)."""
     from .errors import InputError
     from .trial import load_trials
 
-    trials = load_trials(folder)
+    if folder and family:
+        raise InputError("--family: give --folder or --family, not both", argument="family")
+    return load_trials(folder) if folder else load_trials(family=family)
+
+
+def _find_trial(trial_id: str, folder: Optional[str], family: Optional[str] = None):
+    from .errors import InputError
+
+    trials = _load_set(folder, family)
     for tr in trials:
         if tr.id == trial_id:
             return tr
-    raise InputError(f"id: no trial {trial_id!r} in {folder or 'the reference set'} "
+    where = folder or f"the {family or 'litoria-caerulea'} reference set"
+    raise InputError(f"id: no trial {trial_id!r} in {where} "
                      f"(have: {', '.join(t.id for t in trials)})", argument="id")
 
 
@@ -275,14 +287,12 @@ def plot_trial(trial, path: str) -> str:
 
 
 def cmd_trials_list(args: argparse.Namespace) -> int:
-    from .trial import load_trials
-
-    print(trials_table(load_trials(args.folder)))
+    print(trials_table(_load_set(args.folder, args.family)))
     return 0
 
 
 def cmd_trials_show(args: argparse.Namespace) -> int:
-    trial = _find_trial(args.id, args.folder)
+    trial = _find_trial(args.id, args.folder, args.family)
     print(trial_summary(trial))
     os.makedirs(args.out, exist_ok=True)
     safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in trial.id)
@@ -292,19 +302,20 @@ def cmd_trials_show(args: argparse.Namespace) -> int:
     return 0
 
 
-def _trial_arg(spec: str, folder: Optional[str] = None):
-    """A trial folder path, or the id of a trial in ``folder`` (default: the shipped set)."""
+def _trial_arg(spec: str, folder: Optional[str] = None, family: Optional[str] = None):
+    """A trial folder path, or the id of a trial in ``folder`` (default: the shipped set of
+    ``family``, the mouth plant's unless given)."""
     from .trial import load_trial
 
     if os.path.isdir(spec):
         return load_trial(spec)
-    return _find_trial(spec, folder)
+    return _find_trial(spec, folder, family)
 
 
 def cmd_fit(args: argparse.Namespace) -> int:
     from . import fit
 
-    trial = _trial_arg(args.trial, args.folder)
+    trial = _trial_arg(args.trial, args.folder, args.family)
     plant = Plant.from_toml(args.params) if args.params else (Plant.preset(args.preset) if args.preset
                                                                  else fit.plant_for_trial(trial))
     res = fit.fit_trial(trial, plant, bounds="wide" if args.wide else "paper", population=args.population,
@@ -327,10 +338,12 @@ def cmd_synth(args: argparse.Namespace) -> int:
     from . import synth
     from .trial import load_trials, reference_folder
 
-    out = args.out if args.out else str(reference_folder())
-    synth.generate_set(out, seed=args.seed, force=args.force)  # FileExistsError without --force
+    spec = synth.VERSIONS[args.version]
+    out = args.out if args.out else str(reference_folder(spec["family"]))
+    synth.generate_set(out, seed=args.seed, force=args.force, version=args.version)  # FileExistsError without --force
     trials = [t for t in load_trials(out) if t.id in synth.TRIAL_IDS]
-    print(f"wrote {len(trials)} synthetic trials ({synth.GENERATOR}, seed {args.seed}) to {out}\n")
+    print(f"wrote {len(trials)} synthetic trials ({spec['generator']}, plant family {spec['family']}, "
+          f"seed {args.seed}) to {out}\n")
     print(synth.calibration_table(trials))
     return 0
 
@@ -343,15 +356,20 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     trials = load_trials(args.trials) if args.trials else None
+    families = experiments.PLANT_FAMILIES if args.plant == "both" else (args.plant,)
     pop, gens = experiments.QUICK_BUDGET if args.quick else experiments.FULL_BUDGET
-    print(f"frogtongue reproduce: Mallett et al. (2001) experiments (DESIGN §5), fits {pop}x{gens}, seed {args.seed}\n")
-    outcomes = experiments.run_all(quick=args.quick, seed=args.seed, trials=trials, echo=lambda s: print(s + "\n"))
+    print(f"frogtongue reproduce: Mallett et al. (2001) experiments (DESIGN §5) on {' and '.join(families)}, "
+          f"fits {pop}x{gens}, seed {args.seed}\n")
+    by_family = experiments.run_plants(families, quick=args.quick, seed=args.seed, trials=trials,
+                                       echo=lambda s: print(s + ("" if " side by side: " in s else "\n")))
     settings = {"quick": args.quick, "seed": args.seed, "fit budget": f"{pop}x{gens}",
-                "trials": args.trials or "shipped reference set", "runtime": f"{time.perf_counter() - t0:.1f} s"}
-    paths = experiments.write_report(outcomes, args.out, settings=settings)
-    print(experiments.summary_table(outcomes))
-    print(f"\nwrote {len(paths)} files to {args.out} (report.md, {len(outcomes)} CSVs, {len(outcomes)} PNGs) "
-          f"in {time.perf_counter() - t0:.1f} s")
+                "trials": args.trials or "each plant's shipped synthetic reference set",
+                "runtime": f"{time.perf_counter() - t0:.1f} s"}
+    paths = experiments.write_reports(by_family, args.out, settings=settings)
+    print("\n" + experiments.side_by_side_table(by_family))
+    n = sum(len(v) for v in by_family.values())
+    print(f"\nwrote {len(paths)} files to {args.out} (report.md; per plant a folder with report.md, CSVs and PNGs; "
+          f"{n} experiments) in {time.perf_counter() - t0:.1f} s")
     return 0
 
 
@@ -362,9 +380,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
     fitted = anim.fit_from_json(args.fit) if args.fit else None
     trial = None
     if args.trial:
-        trial = _trial_arg(args.trial, args.folder)
+        trial = _trial_arg(args.trial, args.folder, args.family)
     elif fitted is not None:
-        trial = _trial_arg(fitted.trial_id, args.folder)
+        trial = _trial_arg(fitted.trial_id, args.folder, args.family)
     if args.params:
         plant = Plant.from_toml(args.params)
     elif args.preset:
@@ -395,6 +413,11 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--preset", default="litoria-caerulea", choices=PRESETS, help="shipped parameter set")
         sp.add_argument("--params", help="a TOML parameter file (overrides --preset)")
 
+    def family_arg(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--family", choices=list(REFERENCE_FOLDERS),
+                        help="the shipped synthetic reference set of this plant family: litoria-caerulea (default; "
+                             "frogtongue.synth v2, the mouth plant) or mallett-2001 (frogtongue.synth v1, the 2001 model)")
+
     s = sub.add_parser("strike", help="simulate the default strike, print a summary, plot the paths")
     plant_args(s)
     s.add_argument("--duration", type=float, default=0.2, help="seconds (default 0.2)")
@@ -410,13 +433,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("trials", help="list or show strike trials (DESIGN §4)")
     tsub = s.add_subparsers(dest="trials_command", required=True)
-    folder_help = "folder of trial folders (default: the shipped reference set)"
+    folder_help = "folder of trial folders (default: the shipped reference set of --family)"
     t = tsub.add_parser("list", help="table of the trials in a folder")
     t.add_argument("--folder", help=folder_help)
+    family_arg(t)
     t.set_defaults(func=cmd_trials_list)
     t = tsub.add_parser("show", help="summary of one trial and a PNG of its kinematics and EMG")
     t.add_argument("id", help="trial id")
     t.add_argument("--folder", help=folder_help)
+    family_arg(t)
     t.add_argument("--out", default="out", help="folder for trial-ID.png (default ./out)")
     t.set_defaults(func=cmd_trials_show)
 
@@ -424,7 +449,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("trial", help="a trial folder, or the id of a shipped trial (see `frogtongue trials list`)")
     s.add_argument("--out", required=True, help="folder for fit.json and fit.png")
     s.add_argument("--folder", help="look the id up in this trial set instead of the shipped one")
-    s.add_argument("--preset", choices=PRESETS, help="plant preset (default: the trial's individual if shipped)")
+    family_arg(s)
+    s.add_argument("--preset", choices=PRESETS, help="plant preset (default: the trial's individual in the family "
+                                                     "that made it, for the shipped sets)")
     s.add_argument("--params", help="a TOML parameter file for the plant")
     s.add_argument("--wide", action="store_true", help="wider bounds than the paper's ranges")
     s.add_argument("--population", type=int, default=32, help="differential-evolution population (default 32)")
@@ -436,11 +463,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_fit)
 
-    from .synth import DEFAULT_SEED
+    from .synth import DEFAULT_SEED, DEFAULT_VERSION, VERSIONS
 
-    s = sub.add_parser("synth", help="regenerate the synthetic reference set (docs/data.md)")
-    s.add_argument("--out", help="folder for the trial folders (default: the package data folder, "
-                                 "frogtongue/data/trials)")
+    s = sub.add_parser("synth", help="regenerate a synthetic reference set (docs/data.md)")
+    s.add_argument("--version", choices=list(VERSIONS), default=DEFAULT_VERSION,
+                   help=f"generator version (default {DEFAULT_VERSION}): v2 = the mouth plant (litoria-caerulea), "
+                        "v1 = the 2001 model (mallett-2001)")
+    s.add_argument("--out", help="folder for the trial folders (default: the version's package data folder, "
+                                 "frogtongue/data/trials for v2, frogtongue/data/trials-mallett-2001 for v1)")
     s.add_argument("--seed", type=int, default=DEFAULT_SEED,
                    help=f"master seed (default {DEFAULT_SEED}: the shipped set)")
     s.add_argument("--force", action="store_true", help="replace existing trial files")
@@ -450,7 +480,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="out/reproduce", help="report folder (default ./out/reproduce)")
     s.add_argument("--quick", action="store_true", help="tiny fit budget (8x3): the whole run in seconds")
     s.add_argument("--seed", type=int, default=0, help="seed of the fits and the perturbations (default 0)")
-    s.add_argument("--trials", help="folder of trials for Table 1 (default: the shipped reference set)")
+    s.add_argument("--trials", help="folder of trials for Table 1 of every plant (default: each plant's own shipped "
+                                    "synthetic reference set)")
+    s.add_argument("--plant", choices=["both", "mallett-2001", "litoria-caerulea"], default="both",
+                   help="run on both plants side by side (default), or on one")
     s.set_defaults(func=cmd_reproduce)
 
     s = sub.add_parser("animate", help="write an animated GIF of a strike (optionally over a trial's points)")
@@ -459,6 +492,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--params", help="a TOML parameter file for the plant")
     s.add_argument("--trial", help="a trial folder or the id of a shipped trial: overlay its observed points")
     s.add_argument("--folder", help="look trial ids up in this trial set instead of the shipped one")
+    family_arg(s)
     s.add_argument("--fit", help="a fit.json from `frogtongue fit`: animate the fitted strike (of --trial or its own trial)")
     s.add_argument("--duration", type=float, default=0.2, help="seconds, without a trial (default 0.2)")
     s.add_argument("--fps", type=float, default=20.0, help="frames per second of the GIF (default 20)")

@@ -53,7 +53,11 @@ __all__ = [
     "tongue_shortening",
     "dynamic_stability",
     "run_all",
+    "run_plants",
+    "PLANT_FAMILIES",
+    "side_by_side_table",
     "write_report",
+    "write_reports",
     "summary_table",
 ]
 
@@ -173,8 +177,17 @@ def _plt():
 PAPER_PRESET = "mallett-2001"
 
 
+#: The two plants ``frogtongue reproduce`` runs the experiments on, in order: the 2001 model (the
+#: paper's) and the plant with the mouth (the default). Each Table 1 fits its own reference set.
+PLANT_FAMILIES = ("mallett-2001", "litoria-caerulea")
+
+
 def _default_plant(plant: Optional[Plant]) -> Plant:
     return plant if plant is not None else Plant.preset(PAPER_PRESET)
+
+
+def _has_mouth(plant: Plant) -> bool:
+    return bool(plant.to_dict().get("bone"))
 
 
 def _strike(plant: Plant, **kw) -> SimulationResult:
@@ -238,7 +251,9 @@ def momentum_terms(result: SimulationResult, plant: Plant) -> dict:
 
     ``limit`` is the symphysis joint-limit torque, ``M_j`` muscle j's generalized force on the
     symphysis coordinate (its moment about S), ``D_jaw`` the inertial drive of the accelerating
-    symphysis (``a_S`` from the jaw's angle, rate and the differentiated rate). Also returns
+    symphysis (``a_S`` from the jaw's angle, rate and the differentiated rate). On a plant with a
+    mouth (bones) the tongue-bone contact forces add a term ``contact``: their generalized force on
+    the symphysis coordinate, i.e. their moment about S. Also returns
     ``H`` (kg·m²/s), ``t`` and the integrated residual ``H − H_0 − ∫ rhs dt``.
     """
     m, _ = _tongue_masses(plant)
@@ -255,6 +270,8 @@ def momentum_terms(result: SimulationResult, plant: Plant) -> dict:
              "limit": np.asarray(result.limit_torque_n_m[:, 1], dtype=float)}
     for j, name in enumerate(result.muscle_names):
         terms[name] = np.asarray(result.muscle_generalized_force_n_m[:, j, 1], dtype=float)
+    if _has_mouth(plant) and "contact_generalized_force_n_m" in result:
+        terms["contact"] = np.asarray(result.contact_generalized_force_n_m[:, 1], dtype=float)
     h = np.asarray(result.angular_momentum_tongue_symphysis_kg_m2_s, dtype=float)
     rhs = sum(terms.values())
     return {"t": t, "H": h, "terms": terms, "rhs": rhs, "residual": (h - h[0]) - _cumtrapz(rhs, t)}
@@ -291,9 +308,13 @@ def _decompose(result: SimulationResult, plant: Plant) -> dict:
 # --------------------------------------------------------------------------------------------
 
 def table1(trials: Optional[Sequence] = None, *, population: int = 32, generations: int = 40, seed: int = 0,
-           progress: bool = False) -> Outcome:
+           progress: bool = False, family: Optional[str] = None) -> Outcome:
     """Fit :func:`frogtongue.fit.fit_trial` to every trial (each with its individual's preset) and
     tabulate r² per series beside the paper's ranges.
+
+    ``trials`` default: the shipped reference set of ``family`` (or, without a family, the default
+    set: the mouth plant's). Each trial is fitted with its individual's preset in ``family``
+    (default: :func:`frogtongue.fit.trial_family`, the family that made a shipped trial).
 
     Verdict, per series (r² rounded to 2 decimals, as printed): *agrees* if our min–max range
     overlaps the paper's and both ends lie within :data:`RANGE_TOLERANCE` of the paper's ends;
@@ -305,10 +326,12 @@ def table1(trials: Optional[Sequence] = None, *, population: int = 32, generatio
     from .trial import load_trials
 
     t_start = time.perf_counter()
-    trials = list(load_trials() if trials is None else trials)
+    if trials is None:
+        trials = load_trials() if family is None else load_trials(family=family)
+    trials = list(trials)
     fits = []
     for tr in trials:
-        plant = fitmod.plant_for_trial(tr)
+        plant = fitmod.plant_for_trial(tr, family)
         fits.append((tr, plant, fitmod.fit_trial(tr, plant, population=population, generations=generations,
                                                  seed=seed, progress=progress)))
     rows = []
@@ -633,7 +656,8 @@ def momentum_transfer(plant: Optional[Plant] = None, *, residual_tolerance: floa
     dec = _decompose(r, plant)
     rows = []
     for name in dec["protracting"]:
-        rows.append({"term": {"jaw": "jaw inertial drive -m_T (c_T-S) x a_S", "limit": "symphysis limit torque"}.get(
+        rows.append({"term": {"jaw": "jaw inertial drive -m_T (c_T-S) x a_S", "limit": "symphysis limit torque",
+                          "contact": "tongue-bone contact moment about S"}.get(
             name, f"muscle {name} moment about S"), "key": name,
             "protracting_impulse_n_m_s": dec["protracting"][name], "net_protracting_impulse_n_m_s": dec["net"][name]})
     rows.append({"term": "sum of net terms", "key": "sum", "protracting_impulse_n_m_s": float("nan"),
@@ -893,10 +917,18 @@ FULL_BUDGET = (32, 40)
 
 
 def run_all(*, quick: bool = False, seed: int = 0, trials: Optional[Sequence] = None, plant: Optional[Plant] = None,
-            progress: bool = False, echo: Optional[Callable[[str], None]] = None) -> list:
-    """Run the six experiments (``quick``: fits with a 8×3 budget instead of 32×40)."""
+            progress: bool = False, echo: Optional[Callable[[str], None]] = None,
+            family: Optional[str] = None) -> list:
+    """Run the six experiments (``quick``: fits with a 8×3 budget instead of 32×40).
+
+    ``family`` picks the plant: experiments 2-6 run on its base preset (unless ``plant`` is
+    given) and Table 1 fits its own reference set (unless ``trials`` is given) with its
+    individuals' presets. Without a family: the 2001 model (:data:`PAPER_PRESET`) for 2-6 and the
+    default reference set, each trial fitted by the family that made it."""
     pop, gens = QUICK_BUDGET if quick else FULL_BUDGET
-    steps = [lambda: table1(trials, population=pop, generations=gens, seed=seed, progress=progress),
+    if plant is None and family is not None:
+        plant = Plant.preset(family)
+    steps = [lambda: table1(trials, population=pop, generations=gens, seed=seed, progress=progress, family=family),
              lambda: gg_sensitivity(plant), lambda: closing_removed(plant), lambda: momentum_transfer(plant),
              lambda: tongue_shortening(plant), lambda: dynamic_stability(plant, seed=seed)]
     out = []
@@ -906,6 +938,46 @@ def run_all(*, quick: bool = False, seed: int = 0, trials: Optional[Sequence] = 
         if echo is not None:
             echo(o.console())
     return out
+
+
+def run_plants(families: Sequence[str] = PLANT_FAMILIES, *, quick: bool = False, seed: int = 0,
+               trials: Optional[Sequence] = None, progress: bool = False,
+               echo: Optional[Callable[[str], None]] = None) -> dict:
+    """:func:`run_all` on each plant family (default both, :data:`PLANT_FAMILIES`), one
+    experiment at a time: ``{family: [Outcome, ...]}``. ``echo`` gets, per experiment, the
+    outcome of every family one after the other (each headed by ``<family>``), then one line
+    with the verdicts side by side. ``trials``, if
+    given, replaces every family's own reference set (each trial still fitted with that family's
+    presets)."""
+    pop, gens = QUICK_BUDGET if quick else FULL_BUDGET
+    out: dict = {f: [] for f in families}
+    plants = {f: Plant.preset(f) for f in families}
+    for k in range(6):
+        for f in families:
+            p = plants[f]
+            o = [lambda: table1(trials, population=pop, generations=gens, seed=seed, progress=progress, family=f),
+                 lambda: gg_sensitivity(p), lambda: closing_removed(p), lambda: momentum_transfer(p),
+                 lambda: tongue_shortening(p), lambda: dynamic_stability(p, seed=seed)][k]()
+            out[f].append(o)
+            if echo is not None:
+                echo(f"<{f}> " + o.console())
+        if echo is not None:
+            o = out[families[0]][k]
+            echo(f"[{o.number}] side by side: " + " | ".join(f"{f} {out[f][k].verdict.upper()}" for f in families))
+    return out
+
+
+def side_by_side_table(by_family: Mapping[str, Sequence[Outcome]]) -> str:
+    """The Markdown table of the verdicts of every plant family, side by side."""
+    fams = list(by_family)
+    lines = ["| # | experiment | " + " | ".join(f"{f} verdict" for f in fams) + " | changed |",
+             "|---|---|" + "---|" * len(fams) + "---|"]
+    first = by_family[fams[0]]
+    for i, o in enumerate(first):
+        vs = [by_family[f][i].verdict for f in fams]
+        lines.append(f"| {o.number} | {o.title} | " + " | ".join(f"**{v}**" for v in vs) + " | "
+                     + ("yes" if len(set(vs)) > 1 else "no") + " |")
+    return "\n".join(lines)
 
 
 def summary_table(outcomes: Sequence[Outcome]) -> str:
@@ -977,6 +1049,30 @@ def write_report(outcomes: Sequence[Outcome], out: str, *, settings: Optional[Ma
         else:
             md += [_md_table(o.rows), ""]
         md += [f"![{o.title}]({png_name})", "", f"Data: [`{csv_name}`]({csv_name}).", ""]
+    path = os.path.join(out, "report.md")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(md))
+    written.insert(0, path)
+    return written
+
+
+def write_reports(by_family: Mapping[str, Sequence[Outcome]], out: str, *,
+                  settings: Optional[Mapping[str, Any]] = None) -> list:
+    """One :func:`write_report` per plant family into ``out/<family>/`` and ``out/report.md``:
+    the verdicts side by side, then each family's summary. Returns the paths."""
+    os.makedirs(out, exist_ok=True)
+    written = []
+    settings = dict(settings or {})
+    md = ["# frogtongue: the experiments of Mallett et al. (2001) on two plants", "",
+          "Every number below was measured by `frogtongue.experiments` in this run. `mallett-2001` is the paper's "
+          "model (no mouth); `litoria-caerulea` is the plant with the mouth (bones, tongue-bone contacts, moving "
+          "hyoid). Table 1 fits each plant's own synthetic reference set. Definitions: `docs/experiments.md`.", ""]
+    if settings:
+        md += ["Settings: " + ", ".join(f"{k} = {v}" for k, v in settings.items()) + ".", ""]
+    md += ["## Verdicts side by side", "", side_by_side_table(by_family), ""]
+    for fam, outcomes in by_family.items():
+        written += write_report(outcomes, os.path.join(out, fam), settings={**settings, "plant": fam})
+        md += [f"## {fam}", "", f"Full report: [`{fam}/report.md`]({fam}/report.md).", "", summary_table(outcomes), ""]
     path = os.path.join(out, "report.md")
     with open(path, "w", encoding="utf-8") as fh:
         fh.write("\n".join(md))

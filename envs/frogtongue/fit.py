@@ -50,16 +50,22 @@ WIDE_BOUNDS = {
 }
 
 
-#: The generator of the shipped reference set, which simulated the 2001 model (mallett-2001).
+#: The generator of the 2001 model's reference set (``data/trials-mallett-2001``).
 SYNTH_V1 = "frogtongue.synth v1"
+#: The generator of the mouth plant's reference set (``data/trials``, the default).
+SYNTH_V2 = "frogtongue.synth v2"
+#: Generator -> the plant family that made its trials (and fits them by default).
+GENERATOR_FAMILIES = {SYNTH_V1: "mallett-2001", SYNTH_V2: "litoria-caerulea"}
 
 
 def trial_family(trial: Trial) -> str:
-    """The plant family a trial is fitted with by default: ``"mallett-2001"`` for the shipped
-    reference set (made by the 2001 model, ``frogtongue.synth v1``), else the default family."""
+    """The plant family a trial is fitted with by default: the family that made it for the
+    shipped sets (``frogtongue.synth v1``: ``"mallett-2001"``, the 2001 model;
+    ``frogtongue.synth v2``: ``"litoria-caerulea"``, the mouth plant), else the default family
+    (``"litoria-caerulea"``)."""
     prov = getattr(trial, "provenance", None) or {}
     gen = prov.get("generator") if isinstance(prov, Mapping) else None
-    return "mallett-2001" if gen == SYNTH_V1 else "litoria-caerulea"
+    return GENERATOR_FAMILIES.get(gen, "litoria-caerulea") if isinstance(gen, str) else "litoria-caerulea"
 
 
 def plant_for_trial(trial: Trial, family: Optional[str] = None) -> Plant:

@@ -56,7 +56,7 @@ from typing import Any, Mapping, Optional, Union
 import numpy as np
 
 from ._checks import plain
-from .errors import TrialFormatError
+from .errors import InputError, TrialFormatError
 
 __all__ = [
     "Trial",
@@ -64,6 +64,7 @@ __all__ = [
     "load_trials",
     "write_trial",
     "reference_folder",
+    "REFERENCE_FOLDERS",
     "RATE_TOLERANCE",
     "EMG_MUSCLES",
     "LENGTH_UNITS",
@@ -564,18 +565,35 @@ def load_trial(path: PathLike) -> Trial:
                                exc.row) from None
 
 
-def reference_folder() -> Path:
-    """The shipped (synthetic) reference set: the package data folder ``frogtongue/data/trials``."""
-    return Path(__file__).resolve().parent / "data" / "trials"
+#: Plant family -> the folder of its shipped (synthetic) reference set under ``frogtongue/data``:
+#: ``trials`` for the mouth plant (``frogtongue.synth v2``, the default), ``trials-mallett-2001``
+#: for the 2001 model (``frogtongue.synth v1``).
+REFERENCE_FOLDERS = {"litoria-caerulea": "trials", "mallett-2001": "trials-mallett-2001"}
+DEFAULT_REFERENCE_FAMILY = "litoria-caerulea"
 
 
-def load_trials(folder: Optional[PathLike] = None) -> list:
+def reference_folder(family: Optional[str] = None) -> Path:
+    """A shipped (synthetic) reference set, a package data folder: the one made with plant
+    ``family`` (:data:`REFERENCE_FOLDERS`; default the mouth plant's, ``frogtongue/data/trials``;
+    ``"mallett-2001"``: ``frogtongue/data/trials-mallett-2001``)."""
+    fam = DEFAULT_REFERENCE_FAMILY if family is None else family
+    if fam not in REFERENCE_FOLDERS:
+        raise InputError(f"family: {fam!r} has no shipped reference set (have: {', '.join(REFERENCE_FOLDERS)})",
+                         argument="family")
+    return Path(__file__).resolve().parent / "data" / REFERENCE_FOLDERS[fam]
+
+
+def load_trials(folder: Optional[PathLike] = None, *, family: Optional[str] = None) -> list:
     """Every trial in ``folder`` (each subfolder holding a ``trial.toml``), sorted by id.
 
-    With no argument, the shipped reference set (:func:`reference_folder`). Subfolders without a
-    ``trial.toml`` are ignored; a folder with no trial, or two trials with one id, is an error.
+    With no ``folder``, the shipped reference set of plant ``family`` (:func:`reference_folder`:
+    by default the mouth plant's, ``frogtongue.synth v2``; ``family="mallett-2001"`` the 2001
+    model's, ``frogtongue.synth v1``). Subfolders without a ``trial.toml`` are ignored; a folder
+    with no trial, or two trials with one id, is an error.
     """
-    root = reference_folder() if folder is None else Path(folder)
+    if folder is not None and family is not None:
+        raise InputError("family: give a folder or a family, not both", argument="family")
+    root = (reference_folder(family) if family is not None else reference_folder()) if folder is None else Path(folder)
     what = "the shipped reference trial folder" if folder is None else "trial folder"
     if not root.is_dir():
         raise TrialFormatError(f"{what} does not exist", str(root))

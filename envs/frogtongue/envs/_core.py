@@ -66,10 +66,11 @@ def resolve_plant(plant: Any) -> Plant:
     raise InputError(f"plant: expected a preset name, a TOML path, a Plant or a dict, got {type(plant).__name__}")
 
 
-def resolve_trials(trials: Any) -> list:
-    """None (the shipped reference set), a folder, a trial folder, a Trial, or a list of those."""
+def resolve_trials(trials: Any, family: Optional[str] = None) -> list:
+    """None (the shipped reference set of plant ``family``: the mouth plant's by default, the
+    2001 model's for ``"mallett-2001"``), a folder, a trial folder, a Trial, or a list of those."""
     if trials is None:
-        return load_trials()
+        return load_trials() if family is None else load_trials(family=family)
     if isinstance(trials, Trial):
         return [trials]
     if isinstance(trials, (str, os.PathLike)):
@@ -208,8 +209,8 @@ def plant_family(kw: dict) -> str:
 def track_setup(kw: dict) -> EnvSetup:
     """The TongueTrack configuration from its constructor arguments."""
     c = _common(kw)
-    trials = resolve_trials(kw["trials"])
     family = plant_family(kw)
+    trials = resolve_trials(kw["trials"], family)
     if kw["plant"] is None:
         cache: dict = {}
         plants_of = []

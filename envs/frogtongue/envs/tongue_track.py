@@ -17,7 +17,7 @@ class TongueTrackEnv(FrogtongueEnv):
     The planar jaw–tongue plant of Mallett et al. (2001) — a lower jaw and three tongue segments
     (Kane's method), genioglossus (GG) and hyoglossus (HG) Hill-type muscles with activation
     dynamics, torque at the jaw joint — must reproduce a reference strike: a trial of the shipped
-    synthetic reference set (``frogtongue.load_trials()``, 3 individuals × 3 trials) or any trial
+    synthetic reference set of its plant family (``frogtongue.load_trials(family=...)``, 3 individuals × 3 trials: v1 tracks the mouth plant's set, v0 the 2001 model's) or any trial
     set given as ``trials``. Every control step the agent sets the jaw torque and the neural
     excitation of both muscles; it is scored on how closely the tongue tip, the jaw tip and the
     gape follow the reference at that instant. Each trial is tracked with the plant preset of its
@@ -145,7 +145,7 @@ class TongueTrackEnv(FrogtongueEnv):
 
     | Parameter                  | Type                     | Default          | Description |
     |----------------------------|--------------------------|------------------|-------------|
-    | trials                     | None, path, Trial, list  | `None`           | trials to track; None: the shipped synthetic reference set |
+    | trials                     | None, path, Trial, list  | `None`           | trials to track; None: the shipped synthetic reference set of `plant_family` (v1: synth v2, mouth plant; v0: synth v1, 2001 model) |
     | plant                      | None, str, Plant, dict   | `None`           | one plant for every trial (preset name, TOML path, Plant, dict); None: each trial's individual preset of `plant_family` |
     | plant_family               | str                      | `"litoria-caerulea"` | presets used when `plant` is None: "litoria-caerulea" (the mouth plant; v1) or "mallett-2001" (the 2001 model; v0) |
     | control_dt_s               | float                    | `0.001`          | control step (s); 1/120 gives the video rate |
