@@ -287,7 +287,15 @@ def plot_trial(trial, path: str) -> str:
 
 
 def cmd_trials_list(args: argparse.Namespace) -> int:
-    print(trials_table(_load_set(args.folder, args.family)))
+    trials = _load_set(args.folder, args.family)
+    if not args.folder:
+        from .trial import reference_folder
+
+        gens = sorted({str(t.provenance.get("generator", "-")) for t in trials})
+        fam = args.family or "litoria-caerulea"
+        print(f"the shipped synthetic reference set of plant family {fam} ({', '.join(gens)}): "
+              f"{reference_folder(fam)}\n")
+    print(trials_table(trials))
     return 0
 
 

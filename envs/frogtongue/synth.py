@@ -710,7 +710,7 @@ def calibration_table(trials: Optional[Sequence[Trial]] = None) -> str:
     trials = list(trials)
     mouth = bool(trials) and all(trial_windows(tr) is WINDOWS_V2 for tr in trials)
     if mouth:
-        head = ("id", "mass (g)", "peak gape (deg)", "at (ms)", "reach (mm)", "at (ms)", "tip behind jaw tip at (ms)",
+        head = ("id", "mass (g)", "peak gape (deg)", "at (ms)", "reach (mm)", "at (ms)", "tip back inside at (ms)",
                 "shut <= 1 deg at (ms)", "max after (deg)", "tip x after shut (mm)", "penetration (mm)",
                 "dm peak (dyn cm)", "ampl peak (dyn cm)")
     else:
