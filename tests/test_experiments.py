@@ -1,5 +1,6 @@
-"""The paper's experiments (DESIGN §5): each verdict on the default plant, from the measured
-numbers, and ``frogtongue reproduce --quick`` end to end."""
+"""The paper's experiments (DESIGN §5): each verdict on the 2001 model (the experiments' default
+plant), from the measured numbers, the same experiments on the mouth plant, and
+``frogtongue reproduce --quick`` end to end on both plants."""
 
 import csv
 import math
@@ -8,6 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+import frogtongue
 from frogtongue import experiments as ex
 from frogtongue import fit, load_trials
 from frogtongue.cli import main
@@ -107,12 +109,15 @@ def test_dynamic_stability_most_perturbed_strikes_still_protract():
     assert [r["reach_mm"] for r in again.rows] == [r["reach_mm"] for r in o.rows]
 
 
-def test_table1_on_the_shipped_trials_with_a_tiny_budget():
-    trials = load_trials()
-    o = ex.table1(trials, population=8, generations=3, seed=0)
+@pytest.mark.parametrize("family", ["mallett-2001", "litoria-caerulea"])
+def test_table1_on_each_plants_shipped_trials_with_a_tiny_budget(family):
+    trials = load_trials(family=family)
+    o = ex.table1(family=family, population=8, generations=3, seed=0)
     assert [r["trial"] for r in o.rows] == [t.id for t in trials]
+    assert o.details["synthetic"]
     for r in o.rows:
-        assert r["plant"] == fit.plant_for_trial(next(t for t in trials if t.id == r["trial"])).name
+        tr = next(t for t in trials if t.id == r["trial"])
+        assert r["plant"] == fit.plant_for_trial(tr).name == frogtongue.family_preset(tr.individual, family)
         for k in fit.SERIES:
             assert r[f"r2_{k}"] is None or 0.0 <= r[f"r2_{k}"] <= 1.0 + 1e-12
         assert 345 <= r["opening_torque_dyn_cm"] <= 585 and 271 <= r["closing_torque_dyn_cm"] <= 549
@@ -124,29 +129,64 @@ def test_table1_on_the_shipped_trials_with_a_tiny_budget():
     assert o.verdict == ex._combine([c[2] for c in o.claims])
 
 
-def test_reproduce_quick_writes_every_artifact(tmp_path, capsys):
+def test_momentum_balance_on_the_mouth_plant_needs_the_contact_term():
+    """On the mouth plant the tongue-bone contacts act about S: with their moment the balance
+    closes as on the 2001 model; without it, it misses by far more than the 1 % criterion."""
+    p = frogtongue.Plant.preset("litoria-caerulea")
+    o = ex.momentum_transfer(p)
+    d = o.details
+    assert "contact" in d["net"] and d["residual_rel"] < 0.01
+    assert sum(d["net"].values()) == pytest.approx(-d["delta_h"], rel=0.02)
+    mt = ex.momentum_terms(ex._momentum_run(p), p)
+    rhs = mt["rhs"] - mt["terms"]["contact"]
+    res = (mt["H"] - mt["H"][0]) - ex._cumtrapz(rhs, mt["t"])
+    assert np.max(np.abs(res)) > 0.05 * np.max(np.abs(mt["H"] - mt["H"][0]))
+    # the 2001 model has no contact term at all
+    assert "contact" not in ex.momentum_transfer().details["net"]
+
+
+def test_the_mouth_plant_runs_every_experiment_2_to_6():
+    outs = ex.run_plants(("litoria-caerulea",), quick=True)["litoria-caerulea"]
+    assert [o.number for o in outs] == [1, 2, 3, 4, 5, 6]
+    by = {o.key: o for o in outs}
+    assert by["table1"].rows[0]["plant"] == "L-1"
+    # the same verdict rules, measured on the mouth plant (docs/experiments.md)
+    assert by["closing_removed"].verdict == "agrees" and by["momentum_transfer"].verdict == "agrees"
+    assert by["tongue_shortening"].verdict == "disagrees" and by["dynamic_stability"].verdict == "agrees"
+    # GG matters later on the mouth plant than on the 2001 model (s = 5 vs 2), still below 10
+    assert by["gg_sensitivity"].details["first_non_negligible_scale"] == 5.0
+    assert by["gg_sensitivity"].verdict == "partly"
+
+
+def test_reproduce_quick_writes_every_artifact_for_both_plants(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["reproduce", "--quick", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    report = (out / "report.md").read_text(encoding="utf-8")
+    top = (out / "report.md").read_text(encoding="utf-8")
     keys = ["table1", "gg_sensitivity", "closing_removed", "momentum_transfer", "tongue_shortening",
             "dynamic_stability"]
-    for n, key in enumerate(keys, start=1):
-        with open(out / f"{n}-{key}.csv", newline="", encoding="utf-8") as fh:
-            rows = list(csv.DictReader(fh))
-        assert rows, key
-        with Image.open(out / f"{n}-{key}.png") as im:
-            assert im.format == "PNG" and im.size[0] > 300
-        assert f"## {n}." in report and f"({n}-{key}.png)" in report
-        assert f"[{n}]" in printed
-    assert printed.count("verdict:") == 6
+    for fam in ex.PLANT_FAMILIES:
+        report = (out / fam / "report.md").read_text(encoding="utf-8")
+        for n, key in enumerate(keys, start=1):
+            with open(out / fam / f"{n}-{key}.csv", newline="", encoding="utf-8") as fh:
+                rows = list(csv.DictReader(fh))
+            assert rows, (fam, key)
+            with Image.open(out / fam / f"{n}-{key}.png") as im:
+                assert im.format == "PNG" and im.size[0] > 300
+            assert f"## {n}." in report and f"({n}-{key}.png)" in report
+            assert f"<{fam}> [{n}]" in printed
+        assert f"plant = {fam}" in report and f"({fam}/report.md)" in top
+        with open(out / fam / "1-table1.csv", newline="", encoding="utf-8") as fh:
+            assert len(list(csv.DictReader(fh))) == len(load_trials(family=fam))
+        with open(out / fam / "6-dynamic_stability.csv", newline="", encoding="utf-8") as fh:
+            assert all(math.isfinite(float(r["reach_mm"])) for r in csv.DictReader(fh))
+    assert printed.count("verdict:") == 12 and printed.count("side by side:") == 6
     for line in printed.splitlines():
         if line.strip().startswith("verdict:"):
             assert line.split()[1].lower() in ex.VERDICTS
-    # the printed verdicts are the measured ones: GG partly, closing agrees, shortening disagrees
-    assert "| 2 |" in report and "**partly**" in report.split("| 2 |")[1].split("\n")[0]
-    assert "**disagrees**" in report.split("| 5 |")[1].split("\n")[0]
-    with open(out / "1-table1.csv", newline="", encoding="utf-8") as fh:
-        assert len(list(csv.DictReader(fh))) == len(load_trials())
-    with open(out / "6-dynamic_stability.csv", newline="", encoding="utf-8") as fh:
-        assert all(math.isfinite(float(r["reach_mm"])) for r in csv.DictReader(fh))
+    # side by side: GG partly and shortening disagrees on both plants, as measured
+    assert "| mallett-2001 verdict | litoria-caerulea verdict |" in top
+    row2 = top.split("| 2 |")[1].split("\n")[0]
+    assert row2.count("**partly**") == 2 and row2.strip().endswith("| no |")
+    assert top.split("| 5 |")[1].split("\n")[0].count("**disagrees**") == 2
+    assert "[2] side by side: mallett-2001 PARTLY | litoria-caerulea PARTLY" in printed

@@ -16,8 +16,11 @@ function                   experiment
 :func:`dynamic_stability`  perturbed initial posture and speeds; does protraction still happen?
 =========================  =====================================================================
 
-:func:`run_all` runs them and :func:`write_report` writes ``report.md``, the CSVs and PNGs
-(``frogtongue reproduce``). Definitions and the measured outcomes: ``docs/experiments.md``.
+:func:`run_all` runs them on one plant family and :func:`write_report` writes ``report.md``, the
+CSVs and PNGs; :func:`run_plants` runs them on both plants (:data:`PLANT_FAMILIES`: the 2001
+model and the mouth plant, each Table 1 on its own reference set) and :func:`write_reports`
+writes one report per plant and the verdicts side by side (``frogtongue reproduce``).
+Definitions and the measured outcomes: ``docs/experiments.md``.
 """
 
 from __future__ import annotations
@@ -918,15 +921,14 @@ FULL_BUDGET = (32, 40)
 
 def run_all(*, quick: bool = False, seed: int = 0, trials: Optional[Sequence] = None, plant: Optional[Plant] = None,
             progress: bool = False, echo: Optional[Callable[[str], None]] = None,
-            family: Optional[str] = None) -> list:
+            family: str = PAPER_PRESET) -> list:
     """Run the six experiments (``quick``: fits with a 8×3 budget instead of 32×40).
 
-    ``family`` picks the plant: experiments 2-6 run on its base preset (unless ``plant`` is
-    given) and Table 1 fits its own reference set (unless ``trials`` is given) with its
-    individuals' presets. Without a family: the 2001 model (:data:`PAPER_PRESET`) for 2-6 and the
-    default reference set, each trial fitted by the family that made it."""
+    ``family`` (default the 2001 model, :data:`PAPER_PRESET`) picks the plant: experiments 2-6
+    run on its base preset (unless ``plant`` is given) and Table 1 fits its own synthetic
+    reference set (unless ``trials`` is given) with its individuals' presets."""
     pop, gens = QUICK_BUDGET if quick else FULL_BUDGET
-    if plant is None and family is not None:
+    if plant is None:
         plant = Plant.preset(family)
     steps = [lambda: table1(trials, population=pop, generations=gens, seed=seed, progress=progress, family=family),
              lambda: gg_sensitivity(plant), lambda: closing_removed(plant), lambda: momentum_transfer(plant),
