@@ -241,3 +241,20 @@ def test_cli_trials_list_and_show_pick_the_family(tmp_path, capsys):
     assert main(["trials", "show", "L-1_t1", "--family", "mallett-2001", "--out", str(tmp_path)]) == 0
     assert "frogtongue.synth v1" in capsys.readouterr().out
     assert main(["trials", "list", "--family", "mallett-2001", "--folder", str(reference_folder())]) == 2
+
+
+def test_cli_fit_and_animate_pick_the_family(tmp_path, capsys, monkeypatch):
+    for args, plant in ((["--family", "mallett-2001"], "mallett-2001-L-2"), ([], "L-2")):
+        out = tmp_path / plant
+        assert main(["fit", "L-2_t1", *args, "--population", "4", "--generations", "1", "--quiet",
+                     "--out", str(out)]) == 0
+        assert f"(plant {plant}, seed 0)" in capsys.readouterr().out
+    # animating a fit finds its trial in the set of the family that made it
+    import frogtongue.animate as anim
+
+    seen = []
+    monkeypatch.setattr(anim, "animate", lambda result, path, trial=None, **kw: seen.append(trial) or {})
+    monkeypatch.setattr(anim, "describe", lambda info: "ok")
+    for plant, gen in (("mallett-2001-L-2", synth.GENERATOR), ("L-2", synth.GENERATOR_V2)):
+        assert main(["animate", "--fit", str(tmp_path / plant / "fit.json"), "--out", str(tmp_path / "a.gif")]) == 0
+        assert seen[-1].id == "L-2_t1" and seen[-1].provenance["generator"] == gen

@@ -386,11 +386,15 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from . import fit as fitmod
 
     fitted = anim.fit_from_json(args.fit) if args.fit else None
+    family = args.family
+    if (family is None and not args.folder and fitted is not None
+            and str(fitted.settings.get("plant", "")).startswith("mallett-2001")):
+        family = "mallett-2001"  # a fit made with the 2001 model: its trial is in the v1 set
     trial = None
     if args.trial:
-        trial = _trial_arg(args.trial, args.folder, args.family)
+        trial = _trial_arg(args.trial, args.folder, family)
     elif fitted is not None:
-        trial = _trial_arg(fitted.trial_id, args.folder, args.family)
+        trial = _trial_arg(fitted.trial_id, args.folder, family)
     if args.params:
         plant = Plant.from_toml(args.params)
     elif args.preset:
