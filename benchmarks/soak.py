@@ -91,12 +91,20 @@ def env_kwargs(env_id: str, preset: str) -> dict:
     return kw
 
 
+def needs_mouth(env_id: str) -> bool:
+    """Envs whose task needs a plant with a mouth (they refuse the 2001 model by design)."""
+    return "PreyCapture" in env_id
+
+
 def combinations() -> list:
-    """(env id, preset or None) for every env and preset (None once for an env without ``plant``)."""
+    """(env id, preset or None) for every env and preset (None once for an env without ``plant``);
+    an env that needs a mouth gets only the presets that have one."""
     out = []
     for env_id in env_ids():
         if "plant" in constructor_kwargs(env_id):
-            out += [(env_id, p) for p in frogtongue.PRESETS]
+            presets = [p for p in frogtongue.PRESETS
+                       if not needs_mouth(env_id) or frogtongue.Plant.preset(p).to_dict().get("bone")]
+            out += [(env_id, p) for p in presets]
         else:
             out.append((env_id, None))
     return out

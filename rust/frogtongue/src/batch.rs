@@ -791,13 +791,35 @@ impl EnvBatch {
 
     fn initial_state(model: &Model, spec: &EpisodeSpec) -> Result<Vec<f64>, Error> {
         let n = model.n_segments();
-        let mut y = model.initial_state();
-        for (j, dq) in spec.q_offset_rad.iter().enumerate() {
-            let mut q = y[j] + dq;
-            for l in model.limits.iter().filter(|l| l.joint == j) {
-                q = q.clamp(l.lower_rad, l.upper_rad);
+        let rest = model.initial_state();
+        let mut y = rest.clone();
+        let offset = |y: &mut Vec<f64>, scale: f64| {
+            for (j, dq) in spec.q_offset_rad.iter().enumerate() {
+                let mut q = rest[j] + scale * dq;
+                for l in model.limits.iter().filter(|l| l.joint == j) {
+                    q = q.clamp(l.lower_rad, l.upper_rad);
+                }
+                y[j] = q;
             }
-            y[j] = q;
+        };
+        offset(&mut y, 1.0);
+        // With a mouth, posture noise must not start the tongue inside bone: the offsets are
+        // halved (at most 20 times, then dropped) until no capsule is deeper than 0.05 mm.
+        if let (Some(mouth), false) = (&model.mouth, spec.q_offset_rad.is_empty()) {
+            let mut kin = crate::chain::Kinematics::new(n);
+            let mut cs = mouth.scratch(n);
+            let mut g = vec![0.0; n];
+            let zeros = vec![0.0; n];
+            let mut scale = 1.0;
+            for _ in 0..=20 {
+                model.chain.kinematics(&y[..n], &zeros, &mut kin);
+                mouth.apply(&kin, &zeros, &mut cs, &mut g);
+                if cs.bone_depth_m.iter().all(|&d| d <= 5e-5) {
+                    break;
+                }
+                scale *= 0.5;
+                offset(&mut y, if scale < 1e-6 { 0.0 } else { scale });
+            }
         }
         for (j, du) in spec.u_offset_rad_s.iter().enumerate() {
             y[n + j] += du;
