@@ -38,11 +38,17 @@ struct Edge {
     len: f64,
     /// Outward unit normal (right of the direction of travel).
     n: Vector2<f64>,
+    /// The edge's bounding box (broad phase: a feature of this edge, or of the corner at its
+    /// start `a`, can touch a capsule only if the capsule's box grown by r overlaps it).
+    lo: Vector2<f64>,
+    hi: Vector2<f64>,
 }
 
 /// A convex vertex with the directions of its incoming and outgoing edges.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Corner {
+    /// Index of the edge starting at this vertex (whose box contains it).
+    edge: usize,
     v: Vector2<f64>,
     t_in: Vector2<f64>,
     t_out: Vector2<f64>,
@@ -80,14 +86,14 @@ impl Bone {
                 let d = b - a;
                 let len = d.norm();
                 let t = d / len;
-                Edge { a, t, len, n: Vector2::new(t.y, -t.x) }
+                Edge { a, t, len, n: Vector2::new(t.y, -t.x), lo: a.inf(&b), hi: a.sup(&b) }
             })
             .collect();
         let corners = (0..m)
             .filter_map(|i| {
                 let (t_in, t_out) = (edges[(i + m - 1) % m].t, edges[i].t);
                 // A left turn of a counter-clockwise outline is a convex (outward-pointing) corner.
-                (cross(t_in, t_out) > 0.0).then_some(Corner { v: pts[i], t_in, t_out })
+                (cross(t_in, t_out) > 0.0).then_some(Corner { edge: i, v: pts[i], t_in, t_out })
             })
             .collect();
         let mut bbox_min = pts[0];
@@ -304,6 +310,19 @@ impl Mouth {
                 {
                     continue;
                 }
+                // Mid phase: which edges' boxes the grown capsule box overlaps (bit i: edge i;
+                // edges past the 64th are always tested). Only those edges and the corners at
+                // their starts can give a contact, so skipping the rest changes no result.
+                let (glo, ghi) = (lo.add_scalar(-r), hi.add_scalar(r));
+                let mut mask = 0u64;
+                for (i, e) in bone.edges.iter().take(64).enumerate() {
+                    let hit = glo.x <= e.hi.x && glo.y <= e.hi.y && ghi.x >= e.lo.x && ghi.y >= e.lo.y;
+                    mask |= (hit as u64) << i;
+                }
+                if mask == 0 && bone.edges.len() <= 64 {
+                    continue;
+                }
+                let near = |i: usize| i >= 64 || (mask >> i) & 1 != 0;
                 if !ready {
                     // Prefix sums for the relative velocities (once, only if anything is near).
                     cs.sum_u[0] = 0.0;
@@ -350,7 +369,10 @@ impl Mouth {
                 // Endpoint–edge features.
                 let ends: &[Vector2<f64>] = if proximal { &[b, a] } else { &[b] };
                 for &p in ends {
-                    for e in &bone.edges {
+                    for (i, e) in bone.edges.iter().enumerate() {
+                        if !near(i) {
+                            continue;
+                        }
                         let w = p - e.a;
                         let along = w.dot(&e.t);
                         if !(0.0..=e.len).contains(&along) {
@@ -367,6 +389,9 @@ impl Mouth {
                 let ab = b - a;
                 let inv_len2 = 1.0 / ab.norm_squared();
                 for cr in &bone.corners {
+                    if !near(cr.edge) {
+                        continue;
+                    }
                     let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
                     let w = a + ab * t - cr.v;
                     let d2 = w.norm_squared();
