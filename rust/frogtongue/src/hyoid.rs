@@ -38,8 +38,10 @@ impl Hyoid {
         if t >= self.time_s[n - 1] {
             return (self.offset_m[n - 1], Vector2::zeros());
         }
-        // Few keyframes: a linear scan is faster than a binary search.
-        let i = self.time_s.iter().rposition(|&ti| ti <= t).expect("t is past the first keyframe");
+        // Few keyframes: a linear scan is faster than a binary search. Only a NaN time finds
+        // none (every comparison false): segment 0 then gives a NaN offset, which the
+        // integrators report as divergence, instead of a panic.
+        let i = self.time_s.iter().rposition(|&ti| ti <= t).unwrap_or(0);
         let (t0, t1) = (self.time_s[i], self.time_s[i + 1]);
         let h = t1 - t0;
         let s = (t - t0) / h;
@@ -73,6 +75,8 @@ mod tests {
         assert_eq!(h.offset(-1.0), (Vector2::zeros(), Vector2::zeros()));
         assert_eq!(h.offset(1.0), (Vector2::new(-0.004, 0.001), Vector2::zeros()));
         assert_eq!(h.offset(0.04).0, Vector2::new(0.003, 0.0));
+        let (d, v) = h.offset(f64::NAN);
+        assert!(d.x.is_nan() && v.x.is_nan(), "a NaN time gives a NaN offset, not a panic");
     }
 
     #[test]
