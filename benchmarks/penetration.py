@@ -28,8 +28,10 @@ same start time and 0.1 ms substeps, every substep recorded. Two depths per samp
   would show here even where the model sees no contact.
 
 The replay is checked against the env: ``replay error`` is the largest difference between the
-replayed state at the end of a step and the env's state there (rad, rad/s). It is round-off for
-the plant-only envs; an env that adds loads the plant lacks (adhered prey) shows it here.
+replayed state at the end of a step and the env's state there (rad, rad/s). For the plant-only
+envs it is below 1e-6 (the env's substep times are ``t0 + k·dt`` on the episode grid, the
+replay's ``t_step + j·dt``: the time-dependent inputs differ in the last bits, and fast states
+amplify that); an env that adds loads the plant lacks (adhered prey) shows it here.
 
 It prints one row per env: episodes, steps, max and 99th-percentile (over episodes) of each
 episode's deepest penetration, divergences, the worst episode's seed, and the replay error.

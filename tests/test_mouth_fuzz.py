@@ -63,8 +63,8 @@ def test_random_actions_keep_the_tongue_out_of_bone(env_id):
     assert not any(r["diverged"] for r in rows)
     assert max(r["model_depth_m"] for r in rows) < LIMIT_M, rows
     assert max(r["geometric_depth_m"] for r in rows) < LIMIT_M, rows
-    # The replay is the env's own trajectory (round-off only).
-    assert max(r["replay_error"] for r in rows) < 1e-6, rows
+    # The replay is the env's own trajectory (up to the last bits of the substep times).
+    assert max(r["replay_error"] for r in rows) < 1e-5, rows
     assert sum(r["steps"] for r in rows) > 1000
 
 

@@ -12,6 +12,8 @@
 //!   the mouth plant no contact, asserted);
 //! * `contact` (mouth plant only): the sample of greatest total contact force after the peak
 //!   gape, where the retracting tongue presses on bone (contacts asserted);
+//! * `at_mouth_in_flight`, `at_mouth_contact` (mallett-2001 only): the 2001 model at the mouth
+//!   plant's two states (same state layout), the cost of the same state without mouth and hyoid;
 //! * `reference_state` (mallett-2001 only): the fixed state these benches used before the mouth
 //!   existed, so older numbers stay comparable.
 
@@ -88,6 +90,7 @@ fn cases() -> Vec<Case> {
     assert!(mallett.mouth.is_none() && mouth.mouth.is_some(), "mallett-2001 has no mouth, the default has one");
     assert_eq!(mallett.state_len(), REFERENCE_STATE.len(), "benchmark state does not match the preset");
     let (t_mf, y_mf) = in_flight(&mallett);
+    let mallett2 = mallett.clone();
     let (t_free, y_free) = in_flight(&mouth);
     let (t_contact, y_contact) = in_contact(&mouth);
     assert_eq!(contacts(&mouth, t_free, &y_free), 0, "the in-flight state must touch no bone");
@@ -100,6 +103,10 @@ fn cases() -> Vec<Case> {
             y: REFERENCE_STATE.to_vec(),
         },
         Case { label: format!("{MALLETT}/in_flight"), model: mallett, t: t_mf, y: y_mf },
+        // The 2001 model at the mouth plant's states: what the same state costs without the
+        // mouth and hyoid (the strikes differ, so their own states differ in cost too).
+        Case { label: format!("{MALLETT}/at_mouth_in_flight"), model: mallett2.clone(), t: t_free, y: y_free.clone() },
+        Case { label: format!("{MALLETT}/at_mouth_contact"), model: mallett2, t: t_contact, y: y_contact.clone() },
         Case { label: format!("{MOUTH}/in_flight"), model: mouth.clone(), t: t_free, y: y_free },
         Case { label: format!("{MOUTH}/contact"), model: mouth, t: t_contact, y: y_contact },
     ]
