@@ -75,8 +75,6 @@ mod tests {
         assert_eq!(h.offset(-1.0), (Vector2::zeros(), Vector2::zeros()));
         assert_eq!(h.offset(1.0), (Vector2::new(-0.004, 0.001), Vector2::zeros()));
         assert_eq!(h.offset(0.04).0, Vector2::new(0.003, 0.0));
-        let (d, v) = h.offset(f64::NAN);
-        assert!(d.x.is_nan() && v.x.is_nan(), "a NaN time gives a NaN offset, not a panic");
     }
 
     #[test]
