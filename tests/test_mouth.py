@@ -185,3 +185,14 @@ def test_the_closing_jaw_cannot_close_through_a_tongue_caught_between_the_jaws()
                           "theta_rad": r.theta_rad[::4]})
     assert deepest_penetration_m(plant, thin) < 2e-4
     assert r.contact_depth_m.max() < 2e-4
+
+
+def test_moving_hyoid_origin_enters_the_hyoglossus_velocity():
+    # dL/dt of the hyoglossus while the hyoid moves (60-100 ms) is the reported muscle velocity:
+    # the path's q-gradient alone would miss the origin's own motion.
+    r = Plant.preset().simulate(0.12, output_rate_hz=20000.0)
+    t, L, v = r.time_s, r.muscle("hg", "muscle_length_m"), r.muscle("hg", "muscle_velocity_m_s")
+    sel = (t > 0.065) & (t < 0.095)
+    dl = np.gradient(L, t)
+    assert np.abs(np.diff(r.hyoid_offset_m[sel, 0])).max() > 0, "the hyoid must move in the window"
+    np.testing.assert_allclose(v[sel], dl[sel], rtol=0, atol=2e-3 * np.abs(v[sel]).max() + 1e-6)
