@@ -190,13 +190,15 @@ impl Model {
         self.load_inputs(t, inputs, s);
         with_const_n!(self.n_segments(), |n| {
             self.chain.kinematics_n::<true>(n, &y[..n], &y[n..2 * n], &mut s.kin);
-            self.forces_after_kinematics_n(n, y, s, which)
+            self.forces_after_kinematics_n::<true>(n, y, s, which)
         })
     }
 
     /// [`Model::forces`] for loaded inputs and the kinematics of `y` already in `s.kin`.
+    /// `RECORD`: also record the contacts in `s.contact` (the observables' path; the equations of
+    /// motion need only the generalized forces).
     #[inline(always)]
-    fn forces_after_kinematics_n(&self, n: usize, y: &[f64], s: &mut Scratch, which: Forces) {
+    fn forces_after_kinematics_n<const RECORD: bool>(&self, n: usize, y: &[f64], s: &mut Scratch, which: Forces) {
         let (q, rest) = y.split_at(n);
         let (u, act) = rest.split_at(n);
         // Fill exactly n entries (a constant here: stores, not a memset call).
@@ -215,7 +217,7 @@ impl Model {
         }
         if which.contacts {
             if let Some(mouth) = &self.mouth {
-                mouth.apply(&s.kin, u, &mut s.contact, &mut s.gen_force[..n]);
+                mouth.apply_to::<RECORD>(&s.kin, u, &mut s.contact, &mut s.gen_force[..n]);
             }
         }
         self.chain.add_bias_and_gravity_n(n, &mut s.kin, &mut s.gen_force);
@@ -243,7 +245,7 @@ impl Model {
         // out-of-order core instead of waiting for it.
         self.chain.mass_matrix_n(n, &s.kin, &mut s.mass);
         let ok = ldlt_factor_n(&mut s.mass, n);
-        self.forces_after_kinematics_n(n, y, s, Forces::ALL);
+        self.forces_after_kinematics_n::<false>(n, y, s, Forces::ALL);
         dy[..n].copy_from_slice(&y[n..2 * n]);
         if ok {
             ldlt_solve_n(&s.mass, &mut s.gen_force, n);

@@ -69,6 +69,8 @@ pub struct Bone {
     /// The capsules tested against this bone: (segment index, whether its proximal end is also
     /// tested — only for the first one, so a joint shared by two capsules is tested once).
     pairs: Vec<(usize, bool)>,
+    /// The joints whose positions its capsules use: (first, last), first > last without any.
+    joints: (usize, usize),
 }
 
 impl Bone {
@@ -110,7 +112,16 @@ impl Bone {
                 pairs.push((i, first));
             }
         }
-        Self { name: p.name.clone(), body, outline_m: pts, edges, corners, bbox_min, bbox_max, pairs }
+        let joints = match (pairs.first(), pairs.last()) {
+            (Some(f), Some(l)) => (f.0, l.0 + 1),
+            _ => (1, 0),
+        };
+        Self { name: p.name.clone(), body, outline_m: pts, edges, corners, bbox_min, bbox_max, pairs, joints }
+    }
+
+    /// Most contacts this bone can have at once (every feature of every paired capsule).
+    fn max_features(&self) -> usize {
+        self.pairs.iter().map(|&(_, prox)| (1 + prox as usize) * self.edges.len() + self.corners.len()).sum()
     }
 
     /// Signed distance of a point (body frame) to the outline: negative inside the bone.
@@ -222,7 +233,30 @@ pub struct ContactPoint {
     pub friction_force_n: f64,
 }
 
-/// Per-evaluation contact results (preallocated; pushing never reallocates).
+/// A contact feature that a rebuild of a bone's feature list found within reach of a capsule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Feature {
+    /// The capsule endpoint at joint `joint` against edge `edge`.
+    EndEdge { pair: u16, joint: u16, edge: u16 },
+    /// Convex corner `corner` against the capsule axis.
+    Corner { pair: u16, corner: u16 },
+}
+
+/// One bone's feature list and how far the tongue may move before it must be rebuilt.
+#[derive(Debug, Clone, Default)]
+struct FeatureCache {
+    /// The features within `skin` of contact when the list was built, in the order the full
+    /// scan visits them (so contacts are emitted, and summed, in the same order either way).
+    features: Vec<Feature>,
+    /// Every feature left out needs every capsule point to move at least this far (in the
+    /// bone's frame) to come into contact; −∞ = no valid list.
+    reach_m: f64,
+    /// Joint positions in the bone's frame when the list was built.
+    built_m: Vec<Vector2<f64>>,
+}
+
+/// Per-evaluation contact results (preallocated; pushing never reallocates), and the bones'
+/// feature lists carried from one evaluation to the next.
 #[derive(Debug, Clone, Default)]
 pub struct ContactScratch {
     pub points: Vec<ContactPoint>,
@@ -234,6 +268,101 @@ pub struct ContactScratch {
     /// Prefix sums over joints of u_r and u_r·p_r (relative contact velocities in O(1)).
     sum_u: Vec<f64>,
     sum_up: Vec<Vector2<f64>>,
+    /// Joint positions in the current bone's frame.
+    local_m: Vec<Vector2<f64>>,
+    cache: Vec<FeatureCache>,
+    anchor: Anchor,
+}
+
+/// Where the tongue was when no bone had a feature within reach (the quiet path of
+/// [`Mouth::apply`]).
+#[derive(Debug, Clone, Default)]
+struct Anchor {
+    /// Joint positions (world) then.
+    joint_m: Vec<Vector2<f64>>,
+    /// Per bone: its body's orientation (cos, sin) and origin then, and how far its joints were
+    /// from that origin.
+    frame: Vec<(f64, f64, Vector2<f64>, f64)>,
+    /// How far, in every bone's frame, the joints may move from here before any bone's list
+    /// must be checked again; −∞ = not anchored.
+    reach_m: f64,
+}
+
+impl Anchor {
+    fn set(&mut self, k: &Kinematics, bones: &[Bone], reach_m: f64) {
+        let n1 = self.joint_m.len();
+        self.joint_m.copy_from_slice(&k.joint_m[..n1]);
+        for (f, bone) in self.frame.iter_mut().zip(bones) {
+            let frame = Frame::of(k, bone.body);
+            let (lo, hi) = bone.joints;
+            let far = k.joint_m[lo..=hi.max(lo).min(n1 - 1)].iter().map(|p| (p - frame.o).norm()).fold(0.0, f64::max);
+            *f = (frame.c, frame.s, frame.o, far);
+        }
+        self.reach_m = reach_m - 1e-12;
+    }
+
+    /// Whether every joint is still provably closer than the reach to where it was, in every
+    /// bone's frame: in the head frame that is the joint's own displacement; in a moving
+    /// body's frame, p_l = Rᵀ(p − o), it is at most |Δp| + |Δo| + |ΔR|·|p − o|, with |ΔR| the
+    /// chord between the orientations (bounded by |Δcos| + |Δsin|).
+    #[inline(always)]
+    fn still_clear(&self, k: &Kinematics, bones: &[Bone]) -> bool {
+        let mut moved2: f64 = 0.0;
+        for (p, a) in k.joint_m.iter().zip(&self.joint_m) {
+            let d2 = (p - a).norm_squared();
+            moved2 = if d2 > moved2 { d2 } else { moved2 };
+        }
+        let mut turn: f64 = 0.0;
+        for (&(c, s, o, far), bone) in self.frame.iter().zip(bones) {
+            if bone.body != 0 {
+                let f = Frame::of(k, bone.body);
+                let d = (f.c - c).abs() + (f.s - s).abs();
+                let t = (f.o - o).abs().sum() + d * far;
+                turn = if t > turn { t } else { turn };
+            }
+        }
+        // False for NaN.
+        moved2.sqrt() + turn < self.reach_m
+    }
+}
+
+/// Where a contact is emitted: the world transform of the bone's body.
+#[derive(Clone, Copy)]
+struct Frame {
+    o: Vector2<f64>,
+    c: f64,
+    s: f64,
+}
+
+impl Frame {
+    #[inline(always)]
+    fn of(k: &Kinematics, body: usize) -> Self {
+        if body == 0 {
+            Self { o: Vector2::zeros(), c: 1.0, s: 0.0 }
+        } else {
+            Self { o: k.joint_m[body - 1], c: k.cos[body - 1], s: k.sin[body - 1] }
+        }
+    }
+
+    /// World → body frame: p_l = Rᵀ (p − o).
+    #[inline(always)]
+    fn to_local(self, p: Vector2<f64>) -> Vector2<f64> {
+        let d = p - self.o;
+        Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y)
+    }
+
+    /// Body → world rotation of a vector.
+    #[inline(always)]
+    fn rotate(self, v: Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(self.c * v.x - self.s * v.y, self.s * v.x + self.c * v.y)
+    }
+}
+
+/// Separation of two axis-aligned boxes (≤ 0 when they overlap): a lower bound on the distance
+/// between any point of one and any point of the other.
+#[inline(always)]
+fn box_gap(lo: Vector2<f64>, hi: Vector2<f64>, olo: Vector2<f64>, ohi: Vector2<f64>) -> f64 {
+    (olo.x - hi.x).max(olo.y - hi.y).max(lo.x - ohi.x).max(lo.y - ohi.y)
 }
 
 /// The mouth: bones, capsule radii and the contact law.
@@ -244,6 +373,8 @@ pub struct Mouth {
     pub radius_m: Vec<Option<f64>>,
     pub law: ContactLaw,
     max_contacts: usize,
+    /// A rebuilt feature list keeps every feature less than this far from contact.
+    skin_m: f64,
 }
 
 impl Mouth {
@@ -254,14 +385,12 @@ impl Mouth {
         }
         let radius_m: Vec<Option<f64>> = p.segments.iter().map(|s| s.capsule_radius()).collect();
         let bones: Vec<Bone> = p.bones.iter().map(|b| Bone::new(b, p, &radius_m)).collect();
-        let max_contacts = bones
-            .iter()
-            .map(|b| {
-                b.pairs.iter().map(|&(_, prox)| (1 + prox as usize) * b.edges.len() + b.corners.len()).sum::<usize>()
-            })
-            .sum();
+        let max_contacts = bones.iter().map(Bone::max_features).sum();
         let law = ContactLaw::from_params(p.contact.as_ref().expect("validated: bones come with a contact law"));
-        Some(Self { bones, radius_m, law, max_contacts })
+        // 5 % of the largest radius: measured fastest over the default rollout (callgrind: fewer
+        // instructions than 25 % or 50 %; lists stay short, rebuilds stay rare).
+        let skin_m = radius_m.iter().flatten().cloned().fold(0.0, f64::max) * 0.05;
+        Some(Self { bones, radius_m, law, max_contacts, skin_m })
     }
 
     pub fn scratch(&self, n: usize) -> ContactScratch {
@@ -272,108 +401,107 @@ impl Mouth {
             generalized_force_n_m: vec![0.0; n],
             sum_u: vec![0.0; n + 1],
             sum_up: vec![Vector2::zeros(); n + 1],
+            local_m: vec![Vector2::zeros(); n + 1],
+            cache: self
+                .bones
+                .iter()
+                .map(|b| FeatureCache {
+                    features: Vec::with_capacity(b.max_features()),
+                    reach_m: f64::NEG_INFINITY,
+                    built_m: vec![Vector2::zeros(); n + 1],
+                })
+                .collect(),
+            anchor: Anchor {
+                joint_m: vec![Vector2::zeros(); n + 1],
+                frame: vec![(1.0, 0.0, Vector2::zeros(), 0.0); self.bones.len()],
+                reach_m: f64::NEG_INFINITY,
+            },
         }
     }
 
     /// Evaluate every contact for the kinematics in `k` (joint positions, orientations) and the
     /// joint rates `u`; adds the generalized forces to `gen_force` and records them in `cs`.
+    ///
+    /// **Feature lists.** Each bone keeps, in `cs`, the features (endpoint–edge, corner–axis)
+    /// that were within a skin (the largest capsule radius) of contact when the list was built,
+    /// and the least distance any feature left out was from contact (its reach). The
+    /// distances of both feature kinds are 1-Lipschitz in the capsule endpoints, so while no
+    /// joint has moved as far as the reach in the bone's frame since the build, no feature left
+    /// out can touch, and testing the listed ones gives exactly the full scan's contacts, in
+    /// its order, with the same arithmetic (a test pins this bit for bit). Past the reach the
+    /// list is rebuilt by a full scan: bone box, then edge boxes, then features.
     pub fn apply(&self, k: &Kinematics, u: &[f64], cs: &mut ContactScratch, gen_force: &mut [f64]) {
+        self.apply_to::<true>(k, u, cs, gen_force)
+    }
+
+    /// [`Mouth::apply`]; without `RECORD` only the generalized forces (what the equations of
+    /// motion need: the points, per-bone sums and energy in `cs` are left as they were).
+    #[inline(always)]
+    pub(crate) fn apply_to<const RECORD: bool>(
+        &self,
+        k: &Kinematics,
+        u: &[f64],
+        cs: &mut ContactScratch,
+        gen_force: &mut [f64],
+    ) {
         let n = u.len();
-        cs.points.clear();
-        cs.bone_force_n.fill(0.0);
-        cs.bone_depth_m.fill(0.0);
-        cs.generalized_force_n_m[..n].fill(0.0);
-        let mut ready = false;
-        for (bi, bone) in self.bones.iter().enumerate() {
-            // World → bone frame: p_l = Rᵀ (p − o).
-            let (o, c, s) = if bone.body == 0 {
-                (Vector2::zeros(), 1.0, 0.0)
-            } else {
-                (k.joint_m[bone.body - 1], k.cos[bone.body - 1], k.sin[bone.body - 1])
-            };
-            let to_local = |p: Vector2<f64>| {
-                let d = p - o;
-                Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
-            };
-            let to_world = |v: Vector2<f64>| Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y);
-            for &(seg, proximal) in &bone.pairs {
-                let r = self.radius_m[seg].expect("paired capsules have a radius");
-                let a = to_local(k.joint_m[seg]);
-                let b = to_local(k.joint_m[seg + 1]);
-                // Broad phase: the capsule's box against the bone's.
-                let lo = a.inf(&b);
-                let hi = a.sup(&b);
-                if lo.x - r > bone.bbox_max.x
-                    || lo.y - r > bone.bbox_max.y
-                    || hi.x + r < bone.bbox_min.x
-                    || hi.y + r < bone.bbox_min.y
-                {
-                    continue;
-                }
-                // Mid phase: which edges' boxes the grown capsule box overlaps (bit i: edge i;
-                // edges past the 64th are always tested). Only those edges and the corners at
-                // their starts can give a contact, so skipping the rest changes no result.
-                let (glo, ghi) = (lo.add_scalar(-r), hi.add_scalar(r));
-                let mut mask = 0u64;
-                for (i, e) in bone.edges.iter().take(64).enumerate() {
-                    let hit = glo.x <= e.hi.x && glo.y <= e.hi.y && ghi.x >= e.lo.x && ghi.y >= e.lo.y;
-                    mask |= (hit as u64) << i;
-                }
-                if mask == 0 && bone.edges.len() <= 64 {
-                    continue;
-                }
-                let near = |i: usize| i >= 64 || (mask >> i) & 1 != 0;
-                if !ready {
-                    // Prefix sums for the relative velocities (once, only if anything is near).
-                    cs.sum_u[0] = 0.0;
-                    cs.sum_up[0] = Vector2::zeros();
-                    for (r, (&ur, p)) in u.iter().zip(&k.joint_m[..n]).enumerate() {
-                        cs.sum_u[r + 1] = cs.sum_u[r] + ur;
-                        cs.sum_up[r + 1] = cs.sum_up[r] + p * ur;
-                    }
-                    ready = true;
-                }
-                let mut emit = |c_l: Vector2<f64>, n_l: Vector2<f64>, depth: f64| {
-                    let cw = to_world(c_l) + o;
-                    let nw = to_world(n_l);
-                    // Velocity of c as a point of the capsule's segment relative to the bone.
-                    let (j0, j1) = (bone.body, seg + 1);
-                    let w = cs.sum_u[j1] - cs.sum_u[j0];
-                    let m = cs.sum_up[j1] - cs.sum_up[j0];
-                    let v_rel = perp(cw * w - m);
-                    let fnorm = self.law.normal_force_n(depth, -nw.dot(&v_rel));
-                    let tw = perp(nw);
-                    let vt = tw.dot(&v_rel);
-                    let vs = self.law.friction_velocity_m_s;
-                    let ft = -self.law.friction_coefficient * fnorm * vt / (vt * vt + vs * vs).sqrt();
-                    let f = nw * fnorm + tw * ft;
-                    let joints = k.joint_m[j0..j1].iter();
-                    let (g, gc) = (&mut gen_force[j0..j1], &mut cs.generalized_force_n_m[j0..j1]);
-                    for ((p, gr), gcr) in joints.zip(g.iter_mut()).zip(gc.iter_mut()) {
-                        let q = cross(cw - p, f);
-                        *gr += q;
-                        *gcr += q;
-                    }
-                    cs.bone_force_n[bi] += fnorm;
-                    cs.bone_depth_m[bi] = cs.bone_depth_m[bi].max(depth);
-                    cs.points.push(ContactPoint {
-                        bone: bi,
-                        segment: seg,
-                        point_m: cw,
-                        normal: nw,
-                        depth_m: depth,
-                        normal_force_n: fnorm,
-                        friction_force_n: ft,
-                    });
-                };
-                // Endpoint–edge features.
-                let ends: &[Vector2<f64>] = if proximal { &[b, a] } else { &[b] };
-                for &p in ends {
-                    for (i, e) in bone.edges.iter().enumerate() {
-                        if !near(i) {
-                            continue;
-                        }
-                        let w = p - e.a;
+        let ContactScratch {
+            points,
+            bone_force_n,
+            bone_depth_m,
+            generalized_force_n_m,
+            sum_u,
+            sum_up,
+            local_m,
+            cache,
+            anchor,
+        } = cs;
+        if RECORD {
+            points.clear();
+            bone_force_n.fill(0.0);
+            bone_depth_m.fill(0.0);
+            generalized_force_n_m[..n].fill(0.0);
+        }
+        // The quiet path: no bone had a feature near the last time every list was checked,
+        // and nothing has moved far enough since to reach one.
+        if anchor.reach_m > 0.0 {
+            if anchor.still_clear(k, &self.bones) {
+                return;
+            }
+            anchor.reach_m = f64::NEG_INFINITY;
+        }
+        let mut sums_ready = false;
+        // How much closer than its reach each bone's joints are allowed to come from here.
+        let mut clear_reach = f64::INFINITY;
+        for (bi, (bone, fc)) in self.bones.iter().zip(cache.iter_mut()).enumerate() {
+            let (j_lo, j_hi) = bone.joints;
+            if j_lo > j_hi {
+                continue;
+            }
+            let frame = Frame::of(k, bone.body);
+            // Strict, and false for NaN: a list is reused only while provably complete.
+            let reach2 = fc.reach_m * fc.reach_m;
+            let mut within = fc.reach_m > 0.0;
+            let (world, local, built) = (&k.joint_m[j_lo..=j_hi], &mut local_m[j_lo..=j_hi], &fc.built_m[j_lo..=j_hi]);
+            let mut moved2: f64 = 0.0;
+            for ((w, l), b) in world.iter().zip(local.iter_mut()).zip(built) {
+                *l = frame.to_local(*w);
+                let d2 = (*l - b).norm_squared();
+                within &= d2 < reach2;
+                moved2 = if d2 > moved2 { d2 } else { moved2 };
+            }
+            if !within {
+                self.rebuild(bone, &local_m[..=j_hi], fc);
+                moved2 = 0.0;
+            }
+            clear_reach = if fc.features.is_empty() { clear_reach.min(fc.reach_m - moved2.sqrt()) } else { 0.0 };
+            for f in &fc.features {
+                let (seg, c_l, n_l, depth) = match *f {
+                    Feature::EndEdge { pair, joint, edge } => {
+                        let seg = bone.pairs[pair as usize].0;
+                        let r = self.radius_m[seg].expect("paired capsules have a radius");
+                        let e = &bone.edges[edge as usize];
+                        let w = local_m[joint as usize] - e.a;
                         let along = w.dot(&e.t);
                         if !(0.0..=e.len).contains(&along) {
                             continue;
@@ -382,30 +510,145 @@ impl Mouth {
                         if d >= r || d <= -r {
                             continue;
                         }
-                        emit(e.a + e.t * along, e.n, r - d);
+                        (seg, e.a + e.t * along, e.n, r - d)
                     }
+                    Feature::Corner { pair, corner } => {
+                        let seg = bone.pairs[pair as usize].0;
+                        let r = self.radius_m[seg].expect("paired capsules have a radius");
+                        let cr = &bone.corners[corner as usize];
+                        let (a, b) = (local_m[seg], local_m[seg + 1]);
+                        let ab = b - a;
+                        let inv_len2 = 1.0 / ab.norm_squared();
+                        let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
+                        let w = a + ab * t - cr.v;
+                        let d2 = w.norm_squared();
+                        if d2 >= r * r || w.dot(&cr.t_in) < 0.0 || w.dot(&cr.t_out) > 0.0 {
+                            continue;
+                        }
+                        let d = d2.sqrt();
+                        if d <= 0.0 {
+                            continue;
+                        }
+                        (seg, cr.v, w / d, r - d)
+                    }
+                };
+                if !sums_ready {
+                    // Prefix sums for the relative velocities (once, only if anything touches).
+                    sum_u[0] = 0.0;
+                    sum_up[0] = Vector2::zeros();
+                    for (r, (&ur, p)) in u.iter().zip(&k.joint_m[..n]).enumerate() {
+                        sum_u[r + 1] = sum_u[r] + ur;
+                        sum_up[r + 1] = sum_up[r] + p * ur;
+                    }
+                    sums_ready = true;
                 }
-                // Corner–axis features.
-                let ab = b - a;
-                let inv_len2 = 1.0 / ab.norm_squared();
-                for cr in &bone.corners {
-                    if !near(cr.edge) {
-                        continue;
+                let cw = frame.rotate(c_l) + frame.o;
+                let nw = frame.rotate(n_l);
+                // Velocity of c as a point of the capsule's segment relative to the bone.
+                let (j0, j1) = (bone.body, seg + 1);
+                let w = sum_u[j1] - sum_u[j0];
+                let m = sum_up[j1] - sum_up[j0];
+                let v_rel = perp(cw * w - m);
+                let fnorm = self.law.normal_force_n(depth, -nw.dot(&v_rel));
+                let tw = perp(nw);
+                let vt = tw.dot(&v_rel);
+                let vs = self.law.friction_velocity_m_s;
+                let ft = -self.law.friction_coefficient * fnorm * vt / (vt * vt + vs * vs).sqrt();
+                let f = nw * fnorm + tw * ft;
+                let joints = k.joint_m[j0..j1].iter();
+                if RECORD {
+                    let (g, gc) = (&mut gen_force[j0..j1], &mut generalized_force_n_m[j0..j1]);
+                    for ((p, gr), gcr) in joints.zip(g.iter_mut()).zip(gc.iter_mut()) {
+                        let q = cross(cw - p, f);
+                        *gr += q;
+                        *gcr += q;
                     }
-                    let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
-                    let w = a + ab * t - cr.v;
-                    let d2 = w.norm_squared();
-                    if d2 >= r * r || w.dot(&cr.t_in) < 0.0 || w.dot(&cr.t_out) > 0.0 {
-                        continue;
+                    bone_force_n[bi] += fnorm;
+                    bone_depth_m[bi] = bone_depth_m[bi].max(depth);
+                    points.push(ContactPoint {
+                        bone: bi,
+                        segment: seg,
+                        point_m: cw,
+                        normal: nw,
+                        depth_m: depth,
+                        normal_force_n: fnorm,
+                        friction_force_n: ft,
+                    });
+                } else {
+                    for (p, gr) in joints.zip(gen_force[j0..j1].iter_mut()) {
+                        *gr += cross(cw - p, f);
                     }
-                    let d = d2.sqrt();
-                    if d <= 0.0 {
-                        continue;
-                    }
-                    emit(cr.v, w / d, r - d);
                 }
             }
         }
+        if clear_reach > 0.0 {
+            anchor.set(k, &self.bones, clear_reach);
+        }
+    }
+
+    /// Rebuild a bone's feature list from the joints in its frame (`local[j]`): keep the
+    /// features less than the skin from contact, in the full scan's order, and record the
+    /// reach (how far the least close feature left out is from contact).
+    fn rebuild(&self, bone: &Bone, local: &[Vector2<f64>], fc: &mut FeatureCache) {
+        let skin = self.skin_m;
+        fc.features.clear();
+        let mut reach = f64::INFINITY;
+        for (pi, &(seg, proximal)) in bone.pairs.iter().enumerate() {
+            let r = self.radius_m[seg].expect("paired capsules have a radius");
+            let (a, b) = (local[seg], local[seg + 1]);
+            let (lo, hi) = (a.inf(&b), b.sup(&a));
+            // Broad phase: the capsule's box against the bone's (which holds every edge's).
+            let gap = box_gap(lo, hi, bone.bbox_min, bone.bbox_max) - r;
+            if gap >= skin {
+                reach = reach.min(gap);
+                continue;
+            }
+            // Mid phase: per edge (its endpoint features and the corner at its start).
+            let ends: &[(Vector2<f64>, usize)] = if proximal { &[(b, seg + 1), (a, seg)] } else { &[(b, seg + 1)] };
+            let near = |e: &Edge| box_gap(lo, hi, e.lo, e.hi) - r;
+            for &(p, joint) in ends {
+                for (i, e) in bone.edges.iter().enumerate() {
+                    let gap = near(e);
+                    let slack = if gap >= skin {
+                        gap
+                    } else {
+                        let w = p - e.a;
+                        let along = w.dot(&e.t);
+                        (-along).max(along - e.len).max(w.dot(&e.n).abs() - r)
+                    };
+                    if slack < skin || slack.is_nan() {
+                        fc.features.push(Feature::EndEdge { pair: pi as u16, joint: joint as u16, edge: i as u16 });
+                    } else {
+                        reach = reach.min(slack);
+                    }
+                }
+            }
+            let ab = b - a;
+            let inv_len2 = 1.0 / ab.norm_squared();
+            for (ci, cr) in bone.corners.iter().enumerate() {
+                let gap = near(&bone.edges[cr.edge]);
+                let slack = if gap >= skin {
+                    gap
+                } else {
+                    let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
+                    (a + ab * t - cr.v).norm() - r
+                };
+                if slack < skin || slack.is_nan() {
+                    fc.features.push(Feature::Corner { pair: pi as u16, corner: ci as u16 });
+                } else {
+                    reach = reach.min(slack);
+                }
+            }
+        }
+        let finite = local.iter().all(|p| p.x.is_finite() && p.y.is_finite());
+        // A hair less than measured, for the rounding of the distances themselves.
+        fc.reach_m = if finite { reach - 1e-12 } else { f64::NEG_INFINITY };
+        fc.built_m[..local.len()].copy_from_slice(local);
+    }
+
+    /// Features the last [`Mouth::apply`] tested, per bone (the lists it kept or rebuilt).
+    pub fn listed_features(&self, cs: &ContactScratch) -> Vec<usize> {
+        cs.cache.iter().map(|c| c.features.len()).collect()
     }
 
     /// Elastic energy stored in the contacts of the last [`Mouth::apply`].
@@ -553,6 +796,63 @@ mod tests {
             assert!(w[1] <= w[0] * (1.0 + 1e-9), "energy rose: {} -> {}", w[0], w[1]);
         }
         assert!(e[e.len() - 1] < 0.99 * e[0], "the bounce must lose energy");
+    }
+
+    /// Contacts with the scratch carried over from evaluation to evaluation (feature lists and
+    /// the quiet path in use) and with a fresh scratch (a full scan), compared bit for bit.
+    fn assert_lists_change_nothing(model: &Model, states: &[Vec<f64>]) -> usize {
+        let n = model.n_segments();
+        let mouth = model.mouth.as_ref().unwrap();
+        let mut kept = mouth.scratch(n);
+        let mut k = Kinematics::new(n);
+        let mut touching = 0;
+        for y in states {
+            model.chain.kinematics(&y[..n], &y[n..2 * n], &mut k);
+            let (mut g_kept, mut g_fresh) = (vec![0.0; n], vec![0.0; n]);
+            mouth.apply(&k, &y[n..2 * n], &mut kept, &mut g_kept);
+            let mut fresh = mouth.scratch(n);
+            mouth.apply(&k, &y[n..2 * n], &mut fresh, &mut g_fresh);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&g_kept), bits(&g_fresh), "state {y:?}");
+            assert_eq!(kept.points, fresh.points, "state {y:?}");
+            assert_eq!(bits(&kept.bone_depth_m), bits(&fresh.bone_depth_m));
+            touching += !fresh.points.is_empty() as usize;
+        }
+        touching
+    }
+
+    #[test]
+    fn feature_lists_give_the_full_scans_contacts_bit_for_bit() {
+        use rand::{RngExt, SeedableRng};
+        for preset in ["litoria-caerulea", "L-1", "L-3"] {
+            let model = Model::preset(preset).unwrap();
+            let n = model.n_segments();
+            // Every substep of the default capture cycle (in flight, pressing on bone, shut).
+            let mut opts = SimOptions::new(model.params.strike.start_time_s, 0.3);
+            opts.output_rate_hz = 1e4;
+            let traj =
+                simulate(&model, &mut OpenLoop::default_strike(&model.params), &model.initial_state(), &opts).unwrap();
+            let states: Vec<Vec<f64>> =
+                (0..traj.len()).map(|i| [&traj.q[i * n..(i + 1) * n], &traj.u[i * n..(i + 1) * n]].concat()).collect();
+            let touching = assert_lists_change_nothing(&model, &states);
+            assert!(touching > 100, "{preset}: only {touching} samples touch bone");
+            // A random walk with steps from tiny to large, and jumps, through the whole mouth.
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+            let mut y = model.initial_state()[..2 * n].to_vec();
+            let mut walk = Vec::new();
+            for i in 0..4000 {
+                let step = [1e-5, 1e-4, 1e-3, 1e-2, 0.1][i % 5];
+                for (j, v) in y.iter_mut().enumerate() {
+                    *v += step * rng.random_range(-1.0..1.0) * if j < n { 1.0 } else { 100.0 };
+                }
+                y[0] = y[0].clamp(-1.2, 0.05);
+                if i % 500 == 499 {
+                    y[..n].copy_from_slice(&model.initial_state()[..n]);
+                }
+                walk.push(y.clone());
+            }
+            assert_lists_change_nothing(&model, &walk);
+        }
     }
 
     #[test]
