@@ -33,6 +33,7 @@ class NativePlant:
     def from_json_str(text: str) -> NativePlant: ...
     @staticmethod
     def preset_names() -> list[str]: ...
+    def scaled_to_body_mass(self, body_mass_kg: float, name: str, dynamic: bool) -> NativePlant: ...
     def to_json_str(self) -> str: ...
     def to_toml_str(self) -> str: ...
     @property
@@ -123,6 +124,8 @@ def fit_open_loop(
     rmse_weight: float,
     weights: Sequence[float],
     progress: Optional[object] = None,
+    restarts: int = 1,
+    polish_evaluations: int = 0,
 ) -> dict[str, object]: ...
 def evaluate_open_loop(
     plant: NativePlant,
@@ -181,6 +184,20 @@ class NativeEnvBatch:
     def get_state(self, i: int) -> str: ...
     def set_state(self, i: int, state: str) -> None: ...
     def episode_plant(self, i: int) -> NativePlant: ...
+    def trajopt(
+        self,
+        reference: int,
+        knots: int,
+        lower: Sequence[float],
+        upper: Sequence[float],
+        population: int,
+        generations: int,
+        seed: int,
+        mutation: float,
+        crossover: float,
+        restarts: int,
+        progress: Optional[object] = None,
+    ) -> dict[str, object]: ...
     def geometry(self, i: int) -> dict[str, object]: ...
 
 def env_batch_new(

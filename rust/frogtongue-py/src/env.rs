@@ -12,6 +12,8 @@ use frogtongue::batch::{
     ActionMode, CaptureTask, EnvBatch, EnvConfig, EnvState, EpisodeSpec, PreyTask, Reference, Task, TrackTask,
     ACTION_LEN,
 };
+use frogtongue::fit::DeOptions;
+use frogtongue::trajopt::TrajoptProblem;
 use frogtongue::{Error, InputError};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -311,6 +313,61 @@ impl NativeEnvBatch {
             return Err(err(py, InputError::new("index", format!("env {i} out of range"))));
         }
         Ok(NativePlant { model: self.batch.model(i).clone() })
+    }
+
+    /// The best open-loop control of reference `reference` (`frogtongue::trajopt`): per action
+    /// channel `knots` values, piecewise linear over the episode, within `lower`..`upper`
+    /// (normalized actions), maximizing this batch's episode return by differential evolution
+    /// with `restarts` seeded runs; a population is one batch of envs stepped in parallel with
+    /// the GIL released. `progress(generation, total, best_return)` is called per generation.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (reference, knots, lower, upper, population, generations, seed, mutation, crossover, restarts, progress=None))]
+    fn trajopt<'py>(
+        &self,
+        py: Python<'py>,
+        reference: usize,
+        knots: usize,
+        lower: [f64; 3],
+        upper: [f64; 3],
+        population: usize,
+        generations: usize,
+        seed: u64,
+        mutation: f64,
+        crossover: f64,
+        restarts: usize,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut problem = guarded(py, || Ok(TrajoptProblem::new(&self.batch, reference, knots)?))?;
+        let opts = DeOptions { population, generations, seed, mutation, crossover };
+        let total = restarts.max(1) * (generations + 1) - 1;
+        let mut callback_error: Option<PyErr> = None;
+        let outcome = detached(py, "trajopt", || {
+            let mut report = |generation: usize, best: f64| -> bool {
+                let Some(cb) = &progress else { return true };
+                Python::attach(|py| match cb.call1(py, (generation, total, best)) {
+                    Ok(_) => true,
+                    Err(e) => {
+                        callback_error = Some(e);
+                        false
+                    }
+                })
+            };
+            problem.optimize(lower, upper, &opts, restarts, &mut report)
+        });
+        if let Some(e) = callback_error {
+            return Err(e);
+        }
+        let o = outcome?;
+        let d = PyDict::new(py);
+        d.set_item("x", o.best_x)?;
+        d.set_item("return", o.best_return)?;
+        let flat: Vec<f32> = o.actions.iter().flatten().copied().collect();
+        let n = o.actions.len();
+        d.set_item("actions", PyArray1::from_vec(py, flat).reshape([n, ACTION_LEN])?)?;
+        d.set_item("history", o.history)?;
+        d.set_item("restart_returns", o.restart_returns)?;
+        d.set_item("evaluations", o.evaluations)?;
+        Ok(d)
     }
 
     /// Joint positions, muscle paths (per muscle, per head, a polyline) and activations of env

@@ -2,10 +2,10 @@
 //! whole differential evolution with the GIL released, re-acquiring it only to report progress.
 
 use frogtongue::actuation::{ExcitationSource, SampledSignal};
-use frogtongue::fit::{fit_de, DeOptions, Evaluation, FitProblem, Observed};
+use frogtongue::fit::{fit_de_restarts, restart_seed, DeOptions, Evaluation, FitProblem, Observed};
 use frogtongue::{Error, InputError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 use crate::{detached, guarded, NativePlant};
 
@@ -121,11 +121,14 @@ fn evaluate_open_loop<'py>(
     evaluation_dict(py, &e)
 }
 
-/// Fit the open-loop model by seeded differential evolution (see `frogtongue::fit`).
+/// Fit the open-loop model by seeded differential evolution with `restarts` independent runs
+/// and a compass-search polish of the best (see `frogtongue::fit`); the polished best's result
+/// plus `restarts`, one dict per run.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (plant, time_s, series, exc_start_s, exc_rate_hz, exc_values, lower, upper, population, generations,
-                    seed, mutation, crossover, dt_s, closing_duration_s, rmse_weight, weights, progress=None))]
+                    seed, mutation, crossover, dt_s, closing_duration_s, rmse_weight, weights, progress=None, restarts=1,
+                    polish_evaluations=0))]
 fn fit_open_loop<'py>(
     py: Python<'py>,
     plant: PyRef<'py, NativePlant>,
@@ -146,6 +149,8 @@ fn fit_open_loop<'py>(
     rmse_weight: f64,
     weights: Vec<f64>,
     progress: Option<Py<PyAny>>,
+    restarts: usize,
+    polish_evaluations: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = guarded(py, || {
         problem(
@@ -163,10 +168,12 @@ fn fit_open_loop<'py>(
     })?;
     let opts = DeOptions { population, generations, seed, mutation, crossover };
     let mut callback_error: Option<PyErr> = None;
+    // Progress calls count generations over all restarts: 0 ..= total.
+    let total = restarts.max(1) * (generations + 1) - 1;
     let outcome = detached(py, "fit_open_loop", || {
         let mut report = |generation: usize, best: f64| -> bool {
             let Some(cb) = &progress else { return true };
-            Python::attach(|py| match cb.call1(py, (generation, generations, best)) {
+            Python::attach(|py| match cb.call1(py, (generation, total, best)) {
                 Ok(_) => true,
                 Err(e) => {
                     callback_error = Some(e);
@@ -174,16 +181,29 @@ fn fit_open_loop<'py>(
                 }
             })
         };
-        fit_de(&p, &lower, &upper, &opts, &mut report)
+        fit_de_restarts(&p, &lower, &upper, &opts, restarts, polish_evaluations, &mut report)
     });
     if let Some(e) = callback_error {
         return Err(e);
     }
     let outcome = outcome?;
-    let d = evaluation_dict(py, &outcome.best)?;
-    d.set_item("x", outcome.best_x.clone())?;
-    d.set_item("history", outcome.history.clone())?;
-    d.set_item("evaluations", outcome.evaluations)?;
+    let best = outcome.best_run();
+    let d = evaluation_dict(py, &best.best)?;
+    d.set_item("x", best.best_x.clone())?;
+    d.set_item("history", best.history.clone())?;
+    d.set_item("evaluations", outcome.evaluations())?;
+    d.set_item("best_restart", outcome.best)?;
+    d.set_item("best_restart_score", outcome.runs[outcome.best].best.score)?;
+    let runs = PyList::empty(py);
+    for (r, run) in outcome.runs.iter().enumerate() {
+        let e = evaluation_dict(py, &run.best)?;
+        e.set_item("restart", r)?;
+        e.set_item("seed", restart_seed(seed, r))?;
+        e.set_item("x", run.best_x.clone())?;
+        e.set_item("evaluations", run.evaluations)?;
+        runs.append(e)?;
+    }
+    d.set_item("restarts", runs)?;
     Ok(d)
 }
 

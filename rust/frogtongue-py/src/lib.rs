@@ -162,6 +162,20 @@ impl NativePlant {
         guarded(py, || Ok(Self { model: Model::new(PlantParams::from_json_str(text)?)? }))
     }
 
+    /// This plant scaled to another body mass: isometrically, or with dynamic similarity
+    /// (timing ∝ length), the rules the L-presets are made with (`PlantParams::scaled*`).
+    fn scaled_to_body_mass(&self, py: Python<'_>, body_mass_kg: f64, name: &str, dynamic: bool) -> PyResult<Self> {
+        guarded(py, || {
+            let p = &self.model.params;
+            let scaled = if dynamic {
+                p.scaled_dynamically_to_body_mass(body_mass_kg, name)?
+            } else {
+                p.scaled_to_body_mass(body_mass_kg, name)?
+            };
+            Ok(Self { model: Model::new(scaled)? })
+        })
+    }
+
     #[staticmethod]
     fn preset_names() -> Vec<&'static str> {
         frogtongue::params::PRESET_NAMES.to_vec()

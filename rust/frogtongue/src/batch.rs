@@ -384,6 +384,44 @@ struct Slot {
     rhs: Vec<f64>,
 }
 
+impl Slot {
+    /// A slot that has not been reset yet, on `model`.
+    fn fresh(model: &Arc<Model>, muscle_of_action: [usize; 2]) -> Self {
+        let (n, m) = (model.n_segments(), model.n_muscles());
+        Slot {
+            spec: EpisodeSpec {
+                reference: 0,
+                prey_xy_m: [0.0, 0.0],
+                muscle_strength: vec![],
+                segment_mass: vec![],
+                q_offset_rad: vec![],
+                u_offset_rad_s: vec![],
+                prey_mass_kg: 0.0,
+            },
+            y: model.initial_state(),
+            y_prev: model.initial_state(),
+            k: 0,
+            step: 0,
+            n_steps: 1,
+            t_origin: 0.0,
+            held: HeldInputs { jaw_torque_n_m: 0.0, excitation: vec![0.0; m] },
+            stepper: Stepper::new(model),
+            obs_scratch: model.scratch(),
+            diverged: false,
+            ready: false,
+            muscle_of_action,
+            model: model.clone(),
+            prey: PreyState::default(),
+            model_free: model.clone(),
+            model_loaded: None,
+            home_m: [0.0, 0.0],
+            mass_a: vec![0.0; n * n],
+            mass_b: vec![0.0; n * n],
+            rhs: vec![0.0; n],
+        }
+    }
+}
+
 /// Per-step output rows of one plant.
 struct Out<'a> {
     obs: &'a mut [f32],
@@ -488,39 +526,7 @@ impl EnvBatch {
         let references: Vec<Arc<Reference>> = references.into_iter().map(Arc::new).collect();
         let model = base_models[0].clone();
         let muscle_of_action = action_muscles(&model)?;
-        let slots = (0..n_envs)
-            .map(|_| Slot {
-                spec: EpisodeSpec {
-                    reference: 0,
-                    prey_xy_m: [0.0, 0.0],
-                    muscle_strength: vec![],
-                    segment_mass: vec![],
-                    q_offset_rad: vec![],
-                    u_offset_rad_s: vec![],
-                    prey_mass_kg: 0.0,
-                },
-                y: model.initial_state(),
-                y_prev: model.initial_state(),
-                k: 0,
-                step: 0,
-                n_steps: 1,
-                t_origin: 0.0,
-                held: HeldInputs { jaw_torque_n_m: 0.0, excitation: vec![0.0; m] },
-                stepper: Stepper::new(&model),
-                obs_scratch: model.scratch(),
-                diverged: false,
-                ready: false,
-                muscle_of_action,
-                model: model.clone(),
-                prey: PreyState::default(),
-                model_free: model.clone(),
-                model_loaded: None,
-                home_m: [0.0, 0.0],
-                mass_a: vec![0.0; n * n],
-                mass_b: vec![0.0; n * n],
-                rhs: vec![0.0; n],
-            })
-            .collect();
+        let slots = (0..n_envs).map(|_| Slot::fresh(&model, muscle_of_action)).collect();
         let pool = match num_threads {
             Some(t) => Some(
                 rayon::ThreadPoolBuilder::new()
@@ -531,6 +537,31 @@ impl EnvBatch {
             None => None,
         };
         Ok(Self { cfg: Arc::new(cfg), base_models, references, slots, obs_len, pool })
+    }
+
+    /// A batch of `n_envs` fresh (not yet reset) plants with this batch's configuration, base
+    /// plants and references (shared, not copied), stepped on the global rayon pool. Plants are
+    /// independent, so its episodes are, bit for bit, those of this batch.
+    pub fn resized(&self, n_envs: usize) -> Result<Self, InputError> {
+        if n_envs == 0 {
+            return Err(InputError::new("num_envs", "must be >= 1"));
+        }
+        let model = self.base_models[0].clone();
+        let muscle_of_action = action_muscles(&model).map_err(|e| InputError::new("plant", e.to_string()))?;
+        let slots = (0..n_envs).map(|_| Slot::fresh(&model, muscle_of_action)).collect();
+        Ok(Self {
+            cfg: self.cfg.clone(),
+            base_models: self.base_models.clone(),
+            references: self.references.clone(),
+            slots,
+            obs_len: self.obs_len,
+            pool: None,
+        })
+    }
+
+    /// The tracking task's reference `i`.
+    pub fn reference(&self, i: usize) -> Option<&Reference> {
+        self.references.get(i).map(|r| r.as_ref())
     }
 
     fn obs_len_for(cfg: &EnvConfig, n: usize, m: usize) -> usize {

@@ -209,16 +209,8 @@ pub struct FitOutcome {
     pub evaluations: usize,
 }
 
-/// Maximize `problem.evaluate` within `[lower, upper]` by differential evolution. `progress`
-/// is called after each generation with (generation, best score) and may return false to stop.
-pub fn fit_de(
-    problem: &FitProblem,
-    lower: &[f64],
-    upper: &[f64],
-    opts: &DeOptions,
-    progress: &mut dyn FnMut(usize, f64) -> bool,
-) -> Result<FitOutcome, InputError> {
-    let d = problem.n_params();
+/// Check DE bounds (`d` finite pairs with lower <= upper) and settings.
+fn check_de(d: usize, lower: &[f64], upper: &[f64], opts: &DeOptions) -> Result<(), InputError> {
     if lower.len() != d || upper.len() != d {
         return Err(InputError::new(
             "bounds",
@@ -239,20 +231,48 @@ pub fn fit_de(
     if !(opts.mutation > 0.0 && opts.mutation <= 2.0 && (0.0..=1.0).contains(&opts.crossover)) {
         return Err(InputError::new("mutation", "need 0 < F <= 2 and 0 <= CR <= 1"));
     }
+    Ok(())
+}
+
+/// The outcome of one differential-evolution run of [`de_maximize`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeOutcome<E> {
+    pub best_x: Vec<f64>,
+    pub best: E,
+    /// Best score after each generation (index 0: the initial population).
+    pub history: Vec<f64>,
+    pub evaluations: usize,
+}
+
+/// Maximize `score(evaluate_all(xs)[i])` within `[lower, upper]` by differential evolution
+/// (rand/1/bin, bounce-back bounds). `evaluate_all` scores a whole population at once (in
+/// parallel, or as one batch of environments); every random number is drawn on this thread
+/// before it is called, so the result does not depend on how it parallelizes. `progress` is
+/// called after each generation with (generation, best score) and may return false to stop.
+pub fn de_maximize<E: Clone>(
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+    evaluate_all: &mut dyn FnMut(&[Vec<f64>]) -> Vec<E>,
+    score: &dyn Fn(&E) -> f64,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<DeOutcome<E>, InputError> {
+    let d = lower.len();
+    check_de(d, lower, upper, opts)?;
     let np = opts.population;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let mut pop: Vec<Vec<f64>> =
         (0..np).map(|_| (0..d).map(|i| lower[i] + rng.random::<f64>() * (upper[i] - lower[i])).collect()).collect();
-    let mut evals: Vec<Evaluation> = pop.par_iter().map(|x| problem.evaluate(x)).collect();
+    let mut evals: Vec<E> = evaluate_all(&pop);
+    let mut scores: Vec<f64> = evals.iter().map(score).collect();
     let mut n_evals = np;
-    let best_of =
-        |evals: &[Evaluation]| (0..evals.len()).fold(0, |b, i| if evals[i].score > evals[b].score { i } else { b });
-    let mut history = vec![evals[best_of(&evals)].score];
+    let best_of = |s: &[f64]| (0..s.len()).fold(0, |b, i| if s[i] > s[b] { i } else { b });
+    let mut history = vec![scores[best_of(&scores)]];
     for generation in 1..=opts.generations {
         if !progress(generation - 1, history[history.len() - 1]) {
             break;
         }
-        // Draw every trial vector first (sequential RNG), then evaluate them in parallel.
+        // Draw every trial vector first (sequential RNG), then evaluate them together.
         let trials: Vec<Vec<f64>> = (0..np)
             .map(|i| {
                 let pick = |rng: &mut ChaCha8Rng, not: &[usize]| loop {
@@ -284,19 +304,148 @@ pub fn fit_de(
                     .collect()
             })
             .collect();
-        let trial_evals: Vec<Evaluation> = trials.par_iter().map(|x| problem.evaluate(x)).collect();
+        let trial_evals: Vec<E> = evaluate_all(&trials);
         n_evals += np;
         for (i, (x, e)) in trials.into_iter().zip(trial_evals).enumerate() {
-            if e.score >= evals[i].score {
+            let s = score(&e);
+            if s >= scores[i] {
                 pop[i] = x;
                 evals[i] = e;
+                scores[i] = s;
             }
         }
-        history.push(evals[best_of(&evals)].score);
+        history.push(scores[best_of(&scores)]);
     }
     progress(history.len() - 1, history[history.len() - 1]);
-    let b = best_of(&evals);
-    Ok(FitOutcome { best_x: pop[b].clone(), best: evals[b].clone(), history, evaluations: n_evals })
+    let b = best_of(&scores);
+    Ok(DeOutcome { best_x: pop[b].clone(), best: evals[b].clone(), history, evaluations: n_evals })
+}
+
+/// Maximize `problem.evaluate` within `[lower, upper]` by differential evolution. `progress`
+/// is called after each generation with (generation, best score) and may return false to stop.
+pub fn fit_de(
+    problem: &FitProblem,
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<FitOutcome, InputError> {
+    let d = problem.n_params();
+    check_de(d, lower, upper, opts)?;
+    let mut eval_all = |xs: &[Vec<f64>]| -> Vec<Evaluation> { xs.par_iter().map(|x| problem.evaluate(x)).collect() };
+    let o = de_maximize(lower, upper, opts, &mut eval_all, &|e: &Evaluation| e.score, progress)?;
+    Ok(FitOutcome { best_x: o.best_x, best: o.best, history: o.history, evaluations: o.evaluations })
+}
+
+/// The seed of restart `r` of a run seeded `seed`: restart 0 is `seed` itself, so one restart
+/// is the plain [`fit_de`] run; the others are spread by the golden-ratio increment (SplitMix64's).
+pub fn restart_seed(seed: u64, r: usize) -> u64 {
+    seed.wrapping_add((r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+/// A fit with restarts: every run, the index of the best, and the best after the polish.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RestartOutcome {
+    /// One outcome per restart, in order (restart r seeded [`restart_seed`]`(seed, r)`).
+    pub runs: Vec<FitOutcome>,
+    /// The run with the highest score (the first of equals).
+    pub best: usize,
+    /// The best run after [`polish`] (its history continues with the polish's iterations,
+    /// its evaluations include them); the best run itself when there was no polish.
+    pub polished: FitOutcome,
+}
+
+impl RestartOutcome {
+    pub fn best_run(&self) -> &FitOutcome {
+        &self.polished
+    }
+    pub fn evaluations(&self) -> usize {
+        self.runs.iter().map(|r| r.evaluations).sum::<usize>() + self.polished.evaluations
+            - self.runs[self.best].evaluations
+    }
+}
+
+/// Local polish of `start` by compass search within the bounds: each iteration scores the 2d
+/// points one step away along each axis (in parallel) and moves to the best if it improves,
+/// else halves the steps (starting at 5 % of each bound's width). Stops after about
+/// `max_evaluations` rollouts, or when every step is below 1e-6 of its width. Deterministic.
+pub fn polish(
+    problem: &FitProblem,
+    start: &FitOutcome,
+    lower: &[f64],
+    upper: &[f64],
+    max_evaluations: usize,
+) -> FitOutcome {
+    let d = start.best_x.len();
+    let mut x = start.best_x.clone();
+    let mut best = start.best.clone();
+    let mut history = start.history.clone();
+    let mut evaluations = start.evaluations;
+    let mut step: Vec<f64> = (0..d).map(|i| 0.05 * (upper[i] - lower[i])).collect();
+    let mut used = 0;
+    while used + 2 * d <= max_evaluations && (0..d).any(|i| step[i] > 1e-6 * (upper[i] - lower[i])) {
+        let cands: Vec<Vec<f64>> = (0..2 * d)
+            .map(|k| {
+                let (i, sign) = (k / 2, if k % 2 == 0 { 1.0 } else { -1.0 });
+                let mut c = x.clone();
+                c[i] = (c[i] + sign * step[i]).clamp(lower[i], upper[i]);
+                c
+            })
+            .collect();
+        let evals: Vec<Evaluation> = cands.par_iter().map(|c| problem.evaluate(c)).collect();
+        used += 2 * d;
+        evaluations += 2 * d;
+        let k = (0..evals.len()).fold(0, |b, i| if evals[i].score > evals[b].score { i } else { b });
+        if evals[k].score > best.score {
+            x = cands[k].clone();
+            best = evals[k].clone();
+        } else {
+            step.iter_mut().for_each(|s| *s *= 0.5);
+        }
+        history.push(best.score);
+    }
+    FitOutcome { best_x: x, best, history, evaluations }
+}
+
+/// `restarts` independent seeded runs of [`fit_de`] (restart r seeded [`restart_seed`]`(opts.seed,
+/// r)`), one after another, each evaluating its population in parallel; the best by score wins
+/// and is refined by [`polish`] with up to `polish_evaluations` rollouts (0: none). `progress`
+/// gets (generation counted over all restarts, best score so far) and may stop the fit.
+pub fn fit_de_restarts(
+    problem: &FitProblem,
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+    restarts: usize,
+    polish_evaluations: usize,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<RestartOutcome, InputError> {
+    if restarts == 0 {
+        return Err(InputError::new("restarts", "must be >= 1"));
+    }
+    let mut runs: Vec<FitOutcome> = Vec::with_capacity(restarts);
+    let mut stopped = false;
+    for r in 0..restarts {
+        let o = DeOptions { seed: restart_seed(opts.seed, r), ..*opts };
+        let before = runs.iter().map(|f| f.best.score).fold(f64::NEG_INFINITY, f64::max);
+        let offset = r * (opts.generations + 1);
+        let mut inner = |g: usize, best: f64| {
+            let go = progress(offset + g, before.max(best));
+            stopped |= !go;
+            go
+        };
+        runs.push(fit_de(problem, lower, upper, &o, &mut inner)?);
+        if stopped {
+            break;
+        }
+    }
+    let best = (0..runs.len()).fold(0, |b, i| if runs[i].best.score > runs[b].best.score { i } else { b });
+    let polished = if polish_evaluations > 0 && !stopped {
+        polish(problem, &runs[best], lower, upper, polish_evaluations)
+    } else {
+        runs[best].clone()
+    };
+    Ok(RestartOutcome { runs, best, polished })
 }
 
 #[cfg(test)]
@@ -346,6 +495,34 @@ mod tests {
         assert_eq!(a, b);
         assert_eq!(a.evaluations, 8 * 4);
         assert!(a.history.windows(2).all(|w| w[1] >= w[0]), "elitist DE never loses its best");
+    }
+
+    #[test]
+    fn restarts_keep_the_best_run_and_restart_zero_is_the_plain_run() {
+        let x = [4.65e-5, 0.002, 4.1e-5, 0.03, 0.2, 0.05];
+        let p = self_generated(&x);
+        let lo = [3.45e-5, 0.0004, 2.71e-5, 0.015, 0.0, 0.0];
+        let hi = [5.85e-5, 0.010, 5.49e-5, 0.035, 1.0, 0.2];
+        let opts = DeOptions { population: 4, generations: 1, seed: 11, ..DeOptions::default() };
+        let mut calls = vec![];
+        let r = fit_de_restarts(&p, &lo, &hi, &opts, 3, 0, &mut |g, _| {
+            calls.push(g);
+            true
+        })
+        .unwrap();
+        assert_eq!(r.runs.len(), 3);
+        assert_eq!(r.runs[0], fit_de(&p, &lo, &hi, &opts, &mut |_, _| true).unwrap());
+        let o2 = DeOptions { seed: restart_seed(11, 2), ..opts };
+        assert_eq!(r.runs[2], fit_de(&p, &lo, &hi, &o2, &mut |_, _| true).unwrap());
+        let top = r.runs.iter().map(|f| f.best.score).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(r.best_run().best.score, top);
+        assert_eq!(r.evaluations(), 3 * 4 * 2);
+        assert_eq!(calls, (0..6).collect::<Vec<_>>(), "progress counts generations over all restarts");
+        assert_eq!(r.best_run(), &r.runs[r.best], "no polish asked for");
+        assert!(fit_de_restarts(&p, &lo, &hi, &opts, 0, 0, &mut |_, _| true).is_err());
+        let q = fit_de_restarts(&p, &lo, &hi, &opts, 3, 24, &mut |_, _| true).unwrap();
+        assert!(q.best_run().best.score >= q.runs[q.best].best.score, "the polish never loses");
+        assert_eq!(q.evaluations(), 3 * 4 * 2 + 24);
     }
 
     #[test]
