@@ -126,3 +126,107 @@ def test_bad_bounds_are_rejected(trial):
     with pytest.raises(ft.InputError):
         fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), bounds={"opening_torque_dyn_cm": (600, 300)}, generations=1,
                       population=4, progress=False)
+
+
+# -- restarts, the plant of a trial, the flip ---------------------------------------------------
+def test_fit_json_records_every_restart_and_the_best_wins(trial, tmp_path, capsys):
+    folder = tmp_path / "self-1"
+    ft.write_trial(trial, folder)
+    out = tmp_path / "fit"
+    rc = main(["fit", str(folder), "--out", str(out), "--population", "6", "--generations", "2", "--restarts", "3",
+               "--polish", "12", "--quiet", "--preset", "mallett-2001"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "plant: mallett-2001 (--preset mallett-2001)" in text and "restarts: " in text
+    d = json.loads((out / "fit.json").read_text())
+    scores = [r["score"] for r in d["restarts"]]
+    assert [r["restart"] for r in d["restarts"]] == [0, 1, 2]
+    assert len({r["seed"] for r in d["restarts"]}) == 3 and d["restarts"][0]["seed"] == 0
+    assert d["restarts"][d["best_restart"]]["score"] == max(scores)
+    assert d["score"] >= max(scores), "the polish starts from the best restart and never loses"
+    assert d["evaluations"] <= 3 * 6 * 3 + 12
+    assert d["settings"]["restarts"] == 3 and d["settings"]["plant_source"] == "--preset mallett-2001"
+
+
+def test_one_restart_without_polish_is_the_plain_run(trial):
+    kw = dict(population=6, generations=2, seed=4, progress=False)
+    one = fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), restarts=1, polish_evaluations=0, **kw)
+    three = fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), restarts=3, polish_evaluations=0, **kw)
+    assert three.restarts[0]["x"] == one.x and three.restarts[0]["score"] == one.score
+    assert three.score == max(r["score"] for r in three.restarts) >= one.score
+
+
+def _with_mass(tr, mass_g):
+    import dataclasses
+
+    return dataclasses.replace(tr, body_mass_g=mass_g)
+
+
+def test_plant_for_trial_is_the_l_preset_when_the_mass_matches_and_scaled_otherwise():
+    shipped = {t.id: t for t in ft.load_trials()}
+    tr = shipped["L-3_t3"]
+    assert fit.plant_for_trial(tr).name == "L-3"  # 37.9 g, as the L-3 preset
+    # A 22 g frog: the base preset (29 g) scaled with dynamic similarity, as the mouth plant's L-presets are.
+    small = _with_mass(tr, 22.0)
+    p = fit.plant_for_trial(small)
+    assert p.name == "litoria-caerulea scaled to 22 g"
+    d, base = p.to_dict(), ft.Plant.preset("litoria-caerulea").to_dict()
+    r = (22.0 / (base["body_mass_kg"] * 1e3)) ** (1 / 3)
+    assert d["body_mass_kg"] == pytest.approx(0.022, rel=1e-12)
+    assert d["segment"][0]["length_m"] == pytest.approx(r * base["segment"][0]["length_m"], rel=1e-12)
+    assert d["strike"]["start_time_s"] == pytest.approx(r * base["strike"]["start_time_s"], rel=1e-12)
+    assert "scaled to the trial's 22 g (dynamic similarity" in fit.plant_source(small)[2]
+    # The same rule reproduces the shipped individuals: scaling to L-1's mass gives L-1's numbers.
+    l1 = ft.Plant.preset("litoria-caerulea").scaled_to_body_mass(ft.Plant.preset("L-1").to_dict()["body_mass_kg"],
+                                                                 dynamic=True)
+    assert l1.to_dict()["segment"][2]["mass_kg"] == pytest.approx(ft.Plant.preset("L-1").to_dict()["segment"][2]["mass_kg"],
+                                                                  rel=1e-9)
+    # The 2001 model's set scales isometrically (its timing stays).
+    v1 = {t.id: t for t in ft.load_trials(family="mallett-2001")}["L-2_t1"]
+    q = fit.plant_for_trial(_with_mass(v1, 36.0))
+    assert q.name == "mallett-2001 scaled to 36 g"
+    assert q.to_dict()["strike"]["start_time_s"] == ft.Plant.preset("mallett-2001").to_dict()["strike"]["start_time_s"]
+
+
+def test_fit_cli_says_which_plant_it_scaled_to(tmp_path, capsys):
+    tr = _with_mass({t.id: t for t in ft.load_trials()}["L-2_t1"], 22.0)
+    folder = tmp_path / "small"
+    ft.write_trial(tr, folder)
+    rc = main(["fit", str(folder), "--out", str(tmp_path / "o"), "--population", "4", "--generations", "1",
+               "--restarts", "1", "--polish", "0", "--quiet"])
+    assert rc == 0
+    assert "plant: litoria-caerulea scaled to 22 g (preset litoria-caerulea" in capsys.readouterr().out
+    d = json.loads((tmp_path / "o" / "fit.json").read_text())
+    assert d["settings"]["plant"] == "litoria-caerulea scaled to 22 g"
+
+
+def test_scaling_refuses_a_bad_body_mass():
+    with pytest.raises(ft.ParameterError, match="body_mass_kg"):
+        ft.Plant.preset().scaled_to_body_mass(-1.0, dynamic=True)
+
+
+# The flip on the shipped trials at the default settings. CI fits the hardest trial (L-3_t3: the
+# largest frog, where the old single 24 x 20 run missed the flip in every seed); all nine run with
+# FROGTONGUE_FIT_ALL_TRIALS=1 (about 10 s each) and in benchmarks/fit_restarts.py (docs/fitting.md).
+_ALL = __import__("os").environ.get("FROGTONGUE_FIT_ALL_TRIALS") == "1"
+_FLIP_TRIALS = [f"L-{i}_t{j}" for i in (1, 2, 3) for j in (1, 2, 3)] if _ALL else ["L-3_t3"]
+
+
+@pytest.mark.parametrize("trial_id", _FLIP_TRIALS)
+def test_default_fit_finds_the_tongue_flip_on_shipped_trials(trial_id):
+    tr = {t.id: t for t in ft.load_trials()}[trial_id]
+    res = fit.fit_trial(tr, progress=False)
+    check = fit.flip_check(res, tr)
+    assert check["found"], check
+    assert len(res.restarts) == fit.DEFAULT_RESTARTS
+
+
+def test_flip_check_rejects_a_strike_whose_tongue_stays_in():
+    """The zero-scale, weakest-torque strike of L-3_t3 opens the mouth but barely moves the tongue."""
+    tr = {t.id: t for t in ft.load_trials()}["L-3_t3"]
+    res = fit.fit_trial(tr, population=4, generations=0, restarts=1, polish_evaluations=0, progress=False)
+    res.x = [ft.units.dyn_cm_to_n_m(345), 0.010, ft.units.dyn_cm_to_n_m(549), 0.015, 0.0, 1.0]
+    e = fit.evaluate(tr, res.x)
+    res.r2 = e["r2"]
+    check = fit.flip_check(res, tr)
+    assert not check["found"], check

@@ -284,7 +284,8 @@ def fit_from_json(path) -> Any:
         return FitResult(trial_id=str(d["trial"]), x=x, muscles=muscles, score=float(d["score"]), r2=dict(d["r2"]),
                          rmse=dict(d["rmse"]), history=list(d.get("history", [])),
                          evaluations=int(d.get("evaluations", 0)), elapsed_s=float(d.get("elapsed_s", 0.0)),
-                         settings=dict(d.get("settings", {})))
+                         settings=dict(d.get("settings", {})), restarts=list(d.get("restarts", [])),
+                         best_restart=int(d.get("best_restart", 0)))
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"{path}: not a fit.json written by `frogtongue fit` ({exc!r})") from None
 

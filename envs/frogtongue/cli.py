@@ -370,15 +370,24 @@ def cmd_fit(args: argparse.Namespace) -> int:
     from . import fit
 
     trial = _trial_arg(args.trial, args.folder, args.family)
-    plant = Plant.from_toml(args.params) if args.params else (Plant.preset(args.preset) if args.preset
-                                                                 else fit.plant_for_trial(trial))
+    if args.params:
+        plant, source = Plant.from_toml(args.params), f"--params {args.params}"
+    elif args.preset:
+        plant, source = Plant.preset(args.preset), f"--preset {args.preset}"
+    else:
+        plant, source = fit.plant_for_trial(trial), fit.plant_source(trial)[2]
+    print(f"plant: {plant.name} ({source})")
     res = fit.fit_trial(trial, plant, bounds="wide" if args.wide else "paper", population=args.population,
-                        generations=args.generations, seed=args.seed, dt_s=args.dt,
+                        generations=args.generations, restarts=args.restarts, polish_evaluations=args.polish,
+                        seed=args.seed, dt_s=args.dt,
                         closing_duration_s=args.closing_duration, progress=not args.quiet)
+    res.settings["plant_source"] = source
     print(fit.TABLE_HEADER)
     print(res.table_row())
     print("RMSE: " + ", ".join(
         f"{k} {v:.4g} {'rad' if k == 'gape' else 'm'}" if v is not None else f"{k} n/a" for k, v in res.rmse.items()))
+    print("restarts: " + ", ".join(f"{r['score']:.4f}" + (" (best)" if r["restart"] == res.best_restart else "")
+                                    for r in res.restarts))
     print(f"score {res.score:.4f} after {res.evaluations} rollouts in {res.elapsed_s:.1f} s (plant {plant.name}, seed {args.seed})")
     os.makedirs(args.out, exist_ok=True)
     res.to_json(os.path.join(args.out, "fit.json"))
@@ -503,17 +512,27 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", default="out", help="folder for trial-ID.png (default ./out)")
     t.set_defaults(func=cmd_trials_show)
 
+    from . import fit as fit_defaults
+
     s = sub.add_parser("fit", help="fit the open-loop model (torque pulses, EMG scales) to a trial")
     s.add_argument("trial", help="a trial folder, or the id of a shipped trial (see `frogtongue trials list`)")
     s.add_argument("--out", required=True, help="folder for fit.json and fit.png")
     s.add_argument("--folder", help="look the id up in this trial set instead of the shipped one")
     family_arg(s)
-    s.add_argument("--preset", choices=PRESETS, help="plant preset (default: the trial's individual in the family "
-                                                     "that made it, for the shipped sets)")
+    s.add_argument("--preset", choices=PRESETS, help="plant preset (default: the family's base preset scaled to the "
+                                                     "trial's body_mass_g as its L-presets are; the L-preset itself "
+                                                     "when its mass is the trial's)")
     s.add_argument("--params", help="a TOML parameter file for the plant")
     s.add_argument("--wide", action="store_true", help="wider bounds than the paper's ranges")
-    s.add_argument("--population", type=int, default=32, help="differential-evolution population (default 32)")
-    s.add_argument("--generations", type=int, default=40, help="generations (default 40)")
+    s.add_argument("--population", type=int, default=fit_defaults.DEFAULT_POPULATION,
+                   help=f"differential-evolution population (default {fit_defaults.DEFAULT_POPULATION})")
+    s.add_argument("--generations", type=int, default=fit_defaults.DEFAULT_GENERATIONS,
+                   help=f"generations per restart (default {fit_defaults.DEFAULT_GENERATIONS})")
+    s.add_argument("--restarts", type=int, default=fit_defaults.DEFAULT_RESTARTS,
+                   help=f"independent seeded DE runs, best kept (default {fit_defaults.DEFAULT_RESTARTS})")
+    s.add_argument("--polish", type=int, default=fit_defaults.DEFAULT_POLISH_EVALUATIONS,
+                   help="rollouts of the compass-search polish of the best run (default "
+                        f"{fit_defaults.DEFAULT_POLISH_EVALUATIONS}; 0: none)")
     s.add_argument("--seed", type=int, default=0, help="optimizer seed (default 0)")
     s.add_argument("--dt", type=float, default=1e-4, help="RK4 physics step, s (default 1e-4)")
     s.add_argument("--closing-duration", type=float, default=None,

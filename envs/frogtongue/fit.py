@@ -9,6 +9,12 @@ jaw tip x, y and tongue tip x, y with a small RMSE term (see ``frogtongue::fit``
 
 Bounds default to the paper's ranges (T_o 345-585 dyn·cm, t_o 0.4-10 ms, T_c 271-549 dyn·cm,
 t_c 15-35 ms) and EMG scale factors in [0, 1]; ``bounds="wide"`` widens them.
+
+Restarts: :func:`fit_trial` runs ``restarts`` independent seeded DE runs (default
+:data:`DEFAULT_RESTARTS`) and keeps the best by the objective; every run's score is in
+``FitResult.restarts`` and fit.json. The plant: :func:`plant_for_trial` scales the family's
+base preset to the trial's ``body_mass_g`` by the family's scaling rule (the rule its L-presets
+are made with), using the individual's preset itself when its body mass is the trial's.
 """
 
 from __future__ import annotations
@@ -30,7 +36,9 @@ from .result import SimulationResult
 from .trial import Trial
 from .units import dyn_cm_to_n_m, n_m_to_dyn_cm
 
-__all__ = ["PAPER_BOUNDS", "WIDE_BOUNDS", "FitResult", "fit_trial", "evaluate", "excitation_from_trial", "plant_for_trial"]
+__all__ = ["PAPER_BOUNDS", "WIDE_BOUNDS", "DEFAULT_RESTARTS", "DEFAULT_POPULATION", "DEFAULT_GENERATIONS", "DEFAULT_POLISH_EVALUATIONS",
+           "FitResult",
+           "fit_trial", "evaluate", "excitation_from_trial", "plant_for_trial", "plant_source"]
 
 #: The paper's fitted ranges (torques in dyn·cm as printed, times in s) and our scale bounds.
 PAPER_BOUNDS = {
@@ -68,12 +76,55 @@ def trial_family(trial: Trial) -> str:
     return GENERATOR_FAMILIES.get(gen, "litoria-caerulea") if isinstance(gen, str) else "litoria-caerulea"
 
 
-def plant_for_trial(trial: Trial, family: Optional[str] = None) -> Plant:
-    """The preset of the trial's individual (L-1, L-2, L-3) in ``family`` (default:
-    :func:`trial_family`), else that family's base preset."""
+#: The default budget of :func:`fit_trial` and ``frogtongue fit``: 3 restarts of a 32 × 25
+#: differential evolution, then a compass-search polish of the best with up to 480 rollouts
+#: (2,976 rollouts in all; docs/fitting.md gives its run time and what it finds).
+DEFAULT_RESTARTS = 3
+DEFAULT_POPULATION = 32
+DEFAULT_GENERATIONS = 25
+DEFAULT_POLISH_EVALUATIONS = 480
+
+#: How each family's individuals are scaled from its base preset (``frogtongue::params``): the
+#: mouth plant with dynamic similarity (timing ∝ length), the 2001 model isometrically.
+FAMILY_SCALING = {"litoria-caerulea": "dynamic", "mallett-2001": "isometric"}
+
+
+def _same_mass(a_kg: Optional[float], b_kg: float) -> bool:
+    return a_kg is not None and abs(a_kg - b_kg) <= 1e-9 * max(abs(a_kg), abs(b_kg))
+
+
+def plant_source(trial: Trial, family: Optional[str] = None) -> tuple:
+    """``(preset name, body mass in kg to scale it to or None, why)``: what
+    :func:`plant_for_trial` builds for ``trial``."""
     from .plant import family_preset
 
-    return Plant.preset(family_preset(trial.individual, family or trial_family(trial)))
+    fam = family or trial_family(trial)
+    mass_kg = float(trial.body_mass_g) * 1e-3
+    name = family_preset(trial.individual, fam)
+    if name != fam:
+        own = Plant.preset(name).to_dict().get("body_mass_kg")
+        if _same_mass(own, mass_kg):
+            return name, None, f"preset {name}: individual {trial.individual}, {trial.body_mass_g:g} g as the trial"
+    base = Plant.preset(fam).to_dict().get("body_mass_kg")
+    if _same_mass(base, mass_kg):
+        return fam, None, f"preset {fam}: {trial.body_mass_g:g} g as the trial"
+    rule = FAMILY_SCALING[fam]
+    return fam, mass_kg, (f"preset {fam} ({base * 1e3:g} g) scaled to the trial's {trial.body_mass_g:g} g "
+                          f"({rule} similarity, as its L-presets)")
+
+
+def plant_for_trial(trial: Trial, family: Optional[str] = None) -> Plant:
+    """The plant a trial is fitted with in ``family`` (default: :func:`trial_family`): the
+    preset of the trial's individual (L-1, L-2, L-3) when its body mass is the trial's
+    ``body_mass_g``, else the family's base preset scaled to ``body_mass_g`` by the rule the
+    family's L-presets are made with (:data:`FAMILY_SCALING`; :meth:`Plant.scaled_to_body_mass`)."""
+    name, mass_kg, _why = plant_source(trial, family)
+    plant = Plant.preset(name)
+    if mass_kg is None:
+        return plant
+    fam = family or trial_family(trial)
+    return plant.scaled_to_body_mass(mass_kg, dynamic=FAMILY_SCALING[fam] == "dynamic",
+                                     name=f"{name} scaled to {trial.body_mass_g:g} g")
 
 
 def excitation_from_trial(trial: Trial, muscles: Sequence[str], *, lowpass_hz: float = 5.0,
@@ -148,6 +199,10 @@ class FitResult:
     evaluations: int
     elapsed_s: float
     settings: dict
+    #: One dict per restart: ``restart``, ``seed``, ``score``, ``r2``, ``rmse``, ``evaluations``, ``x``.
+    restarts: list = dataclasses.field(default_factory=list)
+    #: Which restart won (index into ``restarts``).
+    best_restart: int = 0
 
     @property
     def params(self) -> dict:
@@ -172,7 +227,8 @@ class FitResult:
     def to_dict(self) -> dict:
         return {"trial": self.trial_id, "score": self.score, "r2": self.r2, "rmse": self.rmse,
                 "params": self.params, "settings": self.settings, "history": self.history,
-                "evaluations": self.evaluations, "elapsed_s": self.elapsed_s}
+                "evaluations": self.evaluations, "elapsed_s": self.elapsed_s, "restarts": self.restarts,
+                "best_restart": self.best_restart}
 
     def to_json(self, path) -> None:
         with open(path, "w", encoding="utf-8") as fh:
@@ -224,27 +280,48 @@ def _problem_args(trial: Trial, plant: Plant, lowpass_hz: float) -> tuple:
 
 
 def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str, Mapping[str, Any]] = "paper",
-              population: int = 32, generations: int = 40, seed: int = 0, mutation: float = 0.7,
+              population: int = DEFAULT_POPULATION, generations: int = DEFAULT_GENERATIONS,
+              restarts: int = DEFAULT_RESTARTS, polish_evaluations: int = DEFAULT_POLISH_EVALUATIONS,
+              seed: int = 0, mutation: float = 0.7,
               crossover: float = 0.9, dt_s: float = 1e-4, closing_duration_s: Optional[float] = None,
               weights: Optional[Mapping[str, float]] = None, rmse_weight: float = 0.1, lowpass_hz: float = 5.0,
               progress: bool = True) -> FitResult:
-    """Fit T_o, t_o, T_c, t_c and the EMG scale factors to ``trial`` (deterministic for a seed)."""
-    plant = plant or plant_for_trial(trial)
+    """Fit T_o, t_o, T_c, t_c and the EMG scale factors to ``trial`` (deterministic for a seed).
+
+    ``restarts`` independent DE runs (restart 0 seeded ``seed``, so ``restarts=1,
+    polish_evaluations=0`` is one plain run); the best by the objective is refined by a compass
+    search of up to ``polish_evaluations`` rollouts and returned; every run's score is in
+    ``.restarts``. The plant defaults to :func:`plant_for_trial` (scaled to the trial's body mass)."""
+    restarts = _checks.integer("restarts", restarts, minimum=1)
+    polish_evaluations = _checks.integer("polish_evaluations", polish_evaluations, minimum=0)
+    why = None
+    if plant is None:
+        plant = plant_for_trial(trial)
+        why = plant_source(trial)[2]
     muscles, t, series, starts, rates, values = _problem_args(trial, plant, lowpass_hz)
     lo, hi, b = _resolve_bounds(bounds, muscles)
     w = [1.0] * 5 if weights is None else [float(weights.get(k, 0.0)) for k in SERIES]
     t0 = time.perf_counter()
     out = _native.fit_open_loop(plant._native, t, series, starts, rates, values, lo, hi, int(population),
                                 int(generations), int(seed), float(mutation), float(crossover), float(dt_s),
-                                closing_duration_s, float(rmse_weight), w, _Progress(f"fit {trial.id}", progress))
+                                closing_duration_s, float(rmse_weight), w, _Progress(f"fit {trial.id}", progress),
+                                restarts, polish_evaluations)
     elapsed = time.perf_counter() - t0
-    settings = {"plant": plant.name, "bounds": {k: list(v) for k, v in b.items()}, "population": population,
-                "generations": generations, "seed": seed, "mutation": mutation, "crossover": crossover,
+    settings = {"plant": plant.name, "plant_source": why or "given", "bounds": {k: list(v) for k, v in b.items()},
+                "population": population, "generations": generations, "restarts": restarts,
+                "polish_evaluations": polish_evaluations, "best_restart_score": out["best_restart_score"], "seed": seed,
+                "mutation": mutation, "crossover": crossover,
                 "dt_s": dt_s, "closing_duration_s": closing_duration_s, "weights": dict(zip(SERIES, w)),
-                "rmse_weight": rmse_weight, "lowpass_hz": lowpass_hz, "optimizer": "differential evolution rand/1/bin"}
+                "rmse_weight": rmse_weight, "lowpass_hz": lowpass_hz,
+                "optimizer": "differential evolution rand/1/bin, independent seeded restarts, best by score, "
+                             "then a compass-search polish"}
+    runs = [{"restart": int(r["restart"]), "seed": int(r["seed"]), "score": r["score"],
+             "r2": dict(zip(SERIES, r["r2"])), "rmse": dict(zip(SERIES, r["rmse"])),
+             "evaluations": int(r["evaluations"]), "x": list(r["x"])} for r in out["restarts"]]
     return FitResult(trial_id=trial.id, x=list(out["x"]), muscles=muscles, score=out["score"],
                      r2=dict(zip(SERIES, out["r2"])), rmse=dict(zip(SERIES, out["rmse"])), history=list(out["history"]),
-                     evaluations=int(out["evaluations"]), elapsed_s=elapsed, settings=settings)
+                     evaluations=int(out["evaluations"]), elapsed_s=elapsed, settings=settings, restarts=runs,
+                     best_restart=int(out["best_restart"]))
 
 
 def evaluate(trial: Trial, x: Sequence[float], plant: Optional[Plant] = None, *, dt_s: float = 1e-4,
@@ -274,6 +351,57 @@ def simulate_fit(fit: FitResult, trial: Trial, plant: Optional[Plant] = None, *,
                           excitation={m: exc[m][2] for m in fit.muscles}, excitation_rate_hz=rates.pop(),
                           excitation_start_s=starts.pop(), excitation_scale=dict(zip(fit.muscles, fit.x[4:])),
                           dt_s=fit.settings["dt_s"], output_rate_hz=output_rate_hz)
+
+
+#: "Finds the flip": the fitted tongue tip's peak excursion (largest distance from where it
+#: starts) is within this factor of the observed trial's, and the tongue tip's x and y paths
+#: have at least these r². A missed flip (the tongue stays in while the jaw opens and closes on
+#: time) scores excursion ratios of 0.1-0.55 and tongue r² far below; the mouth plant's fits
+#: that do flip reach 0.6-0.95 of the synthetic trials' excursion (their generator adds what the
+#: open-loop model lacks, docs/data.md) with tongue x r² > 0.98.
+FLIP_EXCURSION_RATIO = (0.55, 1.45)
+FLIP_MIN_R2_TONGUE_X = 0.95
+FLIP_MIN_R2_TONGUE_Y = 0.85
+
+
+def tongue_excursion_m(tongue_tip_xy_m) -> float:
+    """Peak distance of the tongue tip from its first position (m; digitizing gaps skipped)."""
+    p = np.asarray(tongue_tip_xy_m, dtype=float)
+    ok = np.all(np.isfinite(p), axis=1)
+    p = p[ok]
+    return float(np.max(np.hypot(p[:, 0] - p[0, 0], p[:, 1] - p[0, 1]))) if len(p) else float("nan")
+
+
+def flip_check(fit: FitResult, trial: Trial, plant: Optional[Plant] = None) -> dict:
+    """Whether the fitted strike flips the tongue out as the trial does: ``found`` when the peak
+    tongue excursion ratio (fitted / observed) lies in :data:`FLIP_EXCURSION_RATIO`, tongue x
+    r² >= :data:`FLIP_MIN_R2_TONGUE_X` and tongue y r² >= :data:`FLIP_MIN_R2_TONGUE_Y`."""
+    sim = simulate_fit(fit, trial, plant, output_rate_hz=float(trial.frame_rate_hz))
+    ratio = tongue_excursion_m(sim.tongue_tip_xy_m) / tongue_excursion_m(trial.tongue_tip_xy_m)
+    r2x, r2y = fit.r2.get("tongue_x"), fit.r2.get("tongue_y")
+    lo, hi = FLIP_EXCURSION_RATIO
+    found = bool(lo <= ratio <= hi and r2x is not None and r2x >= FLIP_MIN_R2_TONGUE_X
+                 and r2y is not None and r2y >= FLIP_MIN_R2_TONGUE_Y)
+    return {"found": found, "excursion_ratio": float(ratio), "r2_tongue_x": r2x, "r2_tongue_y": r2y}
+
+
+def objective(trial: Trial, plant: Optional[Plant] = None, *, dt_s: float = 1e-4,
+              closing_duration_s: Optional[float] = None, rmse_weight: float = 0.1,
+              lowpass_hz: float = 5.0) -> tuple:
+    """``(score(x), lower, upper)``: the fit's objective as a Python function of the parameter
+    vector (the trial's EMG processed once) and the paper bounds, for outside optimizers (e.g.
+    ``scipy.optimize.differential_evolution``; benchmarks/fit_restarts.py)."""
+    plant = plant or plant_for_trial(trial)
+    muscles, t, series, starts, rates, values = _problem_args(trial, plant, lowpass_hz)
+    lo, hi, _b = _resolve_bounds("paper", muscles)
+    native = plant._native
+
+    def score(x) -> float:
+        out = _native.evaluate_open_loop(native, t, series, starts, rates, values, [float(v) for v in x],
+                                         float(dt_s), closing_duration_s, float(rmse_weight), [1.0] * 5)
+        return float(out["score"])
+
+    return score, lo, hi
 
 
 def plot_fit(fit: FitResult, trial: Trial, path, plant: Optional[Plant] = None) -> None:

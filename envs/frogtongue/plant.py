@@ -102,6 +102,16 @@ class Plant:
         ``"mallett-2001"`` (the 2001 model) and ``"mallett-2001-L-1"``..``"-L-3"``."""
         return cls(_native.NativePlant.preset(str(name)))
 
+    def scaled_to_body_mass(self, body_mass_kg: float, *, dynamic: bool, name: Optional[str] = None) -> "Plant":
+        """This plant scaled to ``body_mass_kg`` with r = (m / m₀)^(1/3): lengths ∝ r, masses ∝ r³,
+        inertias ∝ r⁵, forces ∝ r², torques ∝ r³; with ``dynamic=True`` also the strike's timing
+        (pulse and burst times, hyoid keyframes, start time) ∝ r and damping ∝ r⁴ — the rule the
+        mouth plant's L-1..L-3 are made with (the 2001 model's are isometric). Needs the plant's
+        ``body_mass_kg``; ``name`` defaults to ``"NAME scaled to M g"``."""
+        m = _checks.number("body_mass_kg", body_mass_kg, positive=True, error=ParameterError)
+        label = name if name is not None else f"{self.name} scaled to {m * 1e3:g} g"
+        return Plant(self._native.scaled_to_body_mass(m, str(label), bool(dynamic)))
+
     @classmethod
     def from_toml(cls, path: Union[str, os.PathLike]) -> "Plant":
         """Load a TOML parameter file (same schema as the presets)."""

@@ -1,0 +1,85 @@
+"""Does the default open-loop fit find the strike? Every shipped trial, side by side with scipy.
+
+For each trial of a shipped reference set (default: the mouth plant's, ``data/trials``) this
+runs :func:`frogtongue.fit.fit_trial` at its default settings (restarts included), checks the
+tongue flip (:func:`frogtongue.fit.flip_check`), and runs ``scipy.optimize.differential_evolution``
+on the same objective and bounds at ``--scipy-factor`` (default 4) times the fit's rollout
+budget (no polish, tolerances off so it spends its budget). Prints one row per trial and the
+totals; ``--json FILE`` keeps them. docs/fitting.md quotes its output.
+
+    python benchmarks/fit_restarts.py [--family mallett-2001] [--trials L-1_t1,...] [--no-scipy] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import time
+
+import frogtongue
+from frogtongue import fit
+
+
+def scipy_fit(tr, budget: int, seed: int) -> dict:
+    from scipy.optimize import differential_evolution
+
+    score, lo, hi = fit.objective(tr)
+    d = len(lo)
+    popsize = 8  # scipy's population is popsize × d = 48 members
+    members = popsize * d
+    maxiter = max(1, math.ceil(budget / members) - 1)
+    t0 = time.perf_counter()
+    res = differential_evolution(lambda x: -score(x), list(zip(lo, hi)), popsize=popsize, maxiter=maxiter, seed=seed,
+                                 polish=False, tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7)
+    return {"score": float(-res.fun), "evaluations": int(res.nfev), "elapsed_s": time.perf_counter() - t0}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--family", default=None, help="reference set (default: the mouth plant's; or mallett-2001)")
+    ap.add_argument("--trials", default=None, help="comma-separated trial ids (default: all)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scipy-factor", type=float, default=4.0)
+    ap.add_argument("--no-scipy", action="store_true")
+    ap.add_argument("--json", default=None)
+    a = ap.parse_args()
+    trials = frogtongue.load_trials() if a.family is None else frogtongue.load_trials(family=a.family)
+    if a.trials:
+        keep = a.trials.split(",")
+        trials = [t for t in trials if t.id in keep]
+    print(f"fit defaults: {fit.DEFAULT_RESTARTS} restarts x pop {fit.DEFAULT_POPULATION} x {fit.DEFAULT_GENERATIONS} "
+          f"generations, seed {a.seed}; {platform.processor() or platform.machine()}, {platform.python_version()}")
+    head = (f"{'trial':<8} {'plant':<6} {'score':>7} {'restarts':<26} {'r2 tng x':>8} {'r2 tng y':>8} {'excursion':>9} "
+            f"{'flip':>5} {'fit s':>6}" + ("" if a.no_scipy else f" {'scipy':>7} {'rollouts':>8} {'scipy s':>7} {'>= scipy':>8}"))
+    print(head)
+    rows = []
+    for tr in trials:
+        r = fit.fit_trial(tr, seed=a.seed, progress=False)
+        c = fit.flip_check(r, tr)
+        row = {"trial": tr.id, "plant": r.settings["plant"], "score": r.score,
+               "restart_scores": [x["score"] for x in r.restarts], "evaluations": r.evaluations,
+               "elapsed_s": r.elapsed_s, **c}
+        line = (f"{tr.id:<8} {row['plant']:<6} {r.score:7.4f} {' '.join(f'{v:.4f}' for v in row['restart_scores']):<26} "
+                f"{c['r2_tongue_x']:8.3f} {c['r2_tongue_y']:8.3f} {c['excursion_ratio']:9.3f} {'yes' if c['found'] else 'NO':>5} "
+                f"{r.elapsed_s:6.1f}")
+        if not a.no_scipy:
+            s = scipy_fit(tr, int(a.scipy_factor * r.evaluations), a.seed)
+            row["scipy"] = s
+            line += f" {s['score']:7.4f} {s['evaluations']:8d} {s['elapsed_s']:7.1f} {'yes' if r.score >= s['score'] else 'NO':>8}"
+        print(line, flush=True)
+        rows.append(row)
+    found = sum(r["found"] for r in rows)
+    print(f"flip found on {found}/{len(rows)} trials", end="")
+    if not a.no_scipy:
+        print(f"; fit >= scipy on {sum(r['score'] >= r['scipy']['score'] for r in rows)}/{len(rows)}", end="")
+    print()
+    if a.json:
+        with open(a.json, "w", encoding="utf-8") as fh:
+            json.dump(rows, fh, indent=2)
+            fh.write("\n")
+
+
+if __name__ == "__main__":
+    main()
