@@ -6,7 +6,9 @@
 Controllers: ``random`` (uniform actions), ``zero`` (torque 0, both muscles at the bottom of
 their excitation range: action ``[0, -1, -1]``, DESIGN §2.7), ``openloop`` (the paper's model:
 torque pulses + scaled EMG C(t) fitted per held-out trial with the Rust fitter, seed = run seed,
-replayed through ``action_mode="raw"``), ``ppo`` and ``sac`` (trained on the training trials,
+replayed through ``action_mode="raw"``), ``trajopt`` (free-form open-loop inputs optimized per
+held-out trial on the env's own reward, in Rust: :mod:`frogtongue.trajopt`, seed = run seed),
+``ppo`` and ``sac`` (trained on the training trials,
 one policy per seed, final policy evaluated deterministically). Split of the shipped set:
 train on trials 1-2 of each individual (L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1, L-3_t2),
 evaluate on the held-out trial 3 of each (L-1_t3, L-2_t3, L-3_t3).
@@ -40,7 +42,7 @@ import numpy as np
 
 from .train import EVAL_TRIALS, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials_by_id
 
-CONTROLLERS = ("random", "zero", "openloop", "ppo", "sac")
+CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "sac")
 SERIES = ("gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y")
 SUCCESS_TONGUE_RMSE_M = 0.002
 #: Env arguments of a trained policy that evaluation keeps: they map actions to inputs and change no reward.
@@ -51,10 +53,16 @@ EVAL_KWARGS = ACTION_KWARGS + ("plant",)
 FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES] + [f"rmse_{k}" for k in SERIES] \
     + ["rmse_tongue_mm", "effort", "success"]
 BUDGETS = {
-    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 24, "fit_generations": 20,
-                "gif_frames": 60},
-    "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "gif_frames": 8},
+    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 32, "fit_generations": 25,
+                "fit_restarts": 3, "fit_polish": 480, "trajopt_knots": 8, "trajopt_population": 32,
+                "trajopt_generations": 60, "trajopt_restarts": 2, "gif_frames": 60},
+    "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
+              "fit_polish": 0, "trajopt_knots": 2, "trajopt_population": 4, "trajopt_generations": 1,
+              "trajopt_restarts": 1, "gif_frames": 8},
 }
+#: The trajopt row's action mapping: the excitation range the fitted EMG strikes use and PPO
+#: learns in (agents/configs/ppo.yml); it maps actions to inputs and changes no reward term.
+TRAJOPT_MAX_EXCITATION = (0.4, 0.1)
 QUICK_OVERRIDES = {"ppo": {"n_steps": 250, "batch_size": 250, "n_epochs": 2},
                    "sac": {"learning_starts": 400, "batch_size": 64}}
 # Student t 0.975 quantiles, df = 1..30.
@@ -74,6 +82,22 @@ class _Random:
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         return self.rng.uniform(-1.0, 1.0, 3).astype(np.float32), None
+
+
+def trajopt_policy(trial, budget: dict, seed: int, env_id: str = TRACK):
+    """The best open-loop control of ``trial`` found by :func:`frogtongue.trajopt.optimize` on
+    ``env_id`` (default reward) with ``budget``'s trajopt settings, as a replayable policy."""
+    import gymnasium as gym
+
+    from frogtongue import trajopt
+
+    env = gym.make(env_id, trials=[trial], max_excitation=TRAJOPT_MAX_EXCITATION)
+    res = trajopt.optimize(env, knots=budget["trajopt_knots"], population=budget["trajopt_population"],
+                           generations=budget["trajopt_generations"], restarts=budget["trajopt_restarts"], seed=seed)
+    env.close()
+    pol = res.policy()
+    pol.result = res
+    return pol
 
 
 def eval_env_kwargs(policy) -> dict:
@@ -208,7 +232,7 @@ def _plots(out: pathlib.Path, trials, rollouts: dict, controllers) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = {"random": "0.6", "zero": "C7", "openloop": "C1", "ppo": "C0", "sac": "C2"}
+    colors = {"random": "0.6", "zero": "C7", "openloop": "C1", "trajopt": "C4", "ppo": "C0", "sac": "C2"}
     others = [c for c in controllers if c not in colors]  # a sweep's variants
     colors.update({c: f"C{(3 + i) % 10}" for i, c in enumerate(others)})
     learned = [c for c in controllers if c not in ("random", "zero")]
@@ -369,10 +393,13 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
                 elif c == "zero":
                     pol = _Zero()
                 elif c == "openloop":
-                    fit = fit_trial(tr, population=b["fit_population"], generations=b["fit_generations"], seed=s,
+                    fit = fit_trial(tr, population=b["fit_population"], generations=b["fit_generations"],
+                                    restarts=b["fit_restarts"], polish_evaluations=b["fit_polish"], seed=s,
                                     progress=False)
                     fits[(tr.id, s)] = fit
                     pol = OpenLoopEMGPolicy(fit, tr)
+                elif c == "trajopt":
+                    pol = trajopt_policy(tr, b, s)
                 else:
                     pol = policies[(c, s)]
                 row, ro = evaluate_one(c, pol, tr, s, raw=raw)
@@ -401,8 +428,10 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
                 "versions": _versions(), "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
                 "elapsed_s": time.perf_counter() - t_start}
     header = (f"held-out trials {', '.join(eval_trials)}; {seeds} seeds; PPO {b['ppo_steps']} / SAC {b['sac_steps']} "
-              f"env steps per seed on {', '.join(train_trials)}; open-loop fit DE pop {b['fit_population']} × "
-              f"{b['fit_generations']} generations; mean ± 95 % CI")
+              f"env steps per seed on {', '.join(train_trials)}; open-loop fit DE {b['fit_restarts']} restarts × pop "
+              f"{b['fit_population']} × {b['fit_generations']} generations + {b['fit_polish']} polish rollouts; "
+              f"trajopt {b['trajopt_knots']} knots, {b['trajopt_restarts']} restarts × pop {b['trajopt_population']} × "
+              f"{b['trajopt_generations']}; mean ± 95 % CI")
     summary, table = write_outputs(outp, rows, controllers, settings, header, trials=trials, rollouts=rollouts)
     if verbose:
         print(header)

@@ -164,11 +164,11 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     need = {"controller", "trial", "seed", "return", "r2_gape", "r2_jaw_x", "r2_jaw_y", "r2_tongue_x", "r2_tongue_y",
             "effort"}
     assert need <= set(rows[0])
-    assert len(rows) == 5 * 3 * 2
-    assert {r["controller"] for r in rows} == {"random", "zero", "openloop", "ppo", "sac"}
+    assert len(rows) == 6 * 3 * 2
+    assert {r["controller"] for r in rows} == {"random", "zero", "openloop", "trajopt", "ppo", "sac"}
     assert {r["trial"] for r in rows} == {"L-1_t3", "L-2_t3", "L-3_t3"}
     data = json.loads((out / "results.json").read_text())
-    assert set(data["summary"]) == {"random", "zero", "openloop", "ppo", "sac"}
+    assert set(data["summary"]) == {"random", "zero", "openloop", "trajopt", "ppo", "sac"}
     assert "python -m agents.compare --quick" in (out / "command.txt").read_text()
     # reloading the saved policies gives the same learned rows
     out2 = tmp_path / "reload"
