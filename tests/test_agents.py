@@ -27,7 +27,7 @@ from agents.train import LoadedPolicy, load_config, make_venv, set_initial_actio
 @pytest.mark.parametrize("tid", ["L-1_t3", "L-2_t3"])
 def test_openloop_policy_reproduces_simulate(tid):
     tr = trials_by_id([tid])[0]
-    fit = fit_trial(tr, population=12, generations=4, seed=0, progress=False)
+    fit = fit_trial(tr, population=12, generations=4, restarts=1, polish_evaluations=0, seed=0, progress=False)
     pol = OpenLoopEMGPolicy(fit, tr)
     env = gym.make("frogtongue/TongueTrack-v0", trials=[tr], action_mode="raw")
     s = env.unwrapped.observation_structure

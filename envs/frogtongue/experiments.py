@@ -335,8 +335,9 @@ def table1(trials: Optional[Sequence] = None, *, population: int = 32, generatio
     fits = []
     for tr in trials:
         plant = fitmod.plant_for_trial(tr, family)
+        # One plain DE run (no restarts, no polish): the budget docs/experiments.md reports.
         fits.append((tr, plant, fitmod.fit_trial(tr, plant, population=population, generations=generations,
-                                                 seed=seed, progress=progress)))
+                                                 restarts=1, polish_evaluations=0, seed=seed, progress=progress)))
     rows = []
     for tr, plant, f in fits:
         p = f.params
