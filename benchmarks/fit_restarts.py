@@ -8,6 +8,7 @@ budget (no polish, tolerances off so it spends its budget). Prints one row per t
 totals; ``--json FILE`` keeps them. docs/fitting.md quotes its output.
 
     python benchmarks/fit_restarts.py [--family mallett-2001] [--trials L-1_t1,...] [--no-scipy] [--json FILE]
+        [--seeds 0,1,2] [--population N --generations N --restarts N --polish N]  (default: the fit's defaults)
 """
 
 from __future__ import annotations
@@ -40,7 +41,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--family", default=None, help="reference set (default: the mouth plant's; or mallett-2001)")
     ap.add_argument("--trials", default=None, help="comma-separated trial ids (default: all)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", default="0", help="comma-separated fit seeds (default 0)")
+    ap.add_argument("--population", type=int, default=fit.DEFAULT_POPULATION)
+    ap.add_argument("--generations", type=int, default=fit.DEFAULT_GENERATIONS)
+    ap.add_argument("--restarts", type=int, default=fit.DEFAULT_RESTARTS)
+    ap.add_argument("--polish", type=int, default=fit.DEFAULT_POLISH_EVALUATIONS)
     ap.add_argument("--scipy-factor", type=float, default=4.0)
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--json", default=None)
@@ -49,29 +54,31 @@ def main() -> None:
     if a.trials:
         keep = a.trials.split(",")
         trials = [t for t in trials if t.id in keep]
-    print(f"fit defaults: {fit.DEFAULT_RESTARTS} restarts x pop {fit.DEFAULT_POPULATION} x {fit.DEFAULT_GENERATIONS} "
-          f"generations, seed {a.seed}; {platform.processor() or platform.machine()}, {platform.python_version()}")
-    head = (f"{'trial':<8} {'plant':<6} {'score':>7} {'restarts':<26} {'r2 tng x':>8} {'r2 tng y':>8} {'excursion':>9} "
+    seeds = [int(v) for v in a.seeds.split(",")]
+    print(f"fit: {a.restarts} restarts x pop {a.population} x {a.generations} generations + {a.polish} polish "
+          f"rollouts, seeds {seeds}; {platform.processor() or platform.machine()}, {platform.python_version()}")
+    head = (f"{'trial':<8} {'seed':>4} {'plant':<6} {'score':>7} {'restarts':<26} {'r2 tng x':>8} {'r2 tng y':>8} {'excursion':>9} "
             f"{'flip':>5} {'fit s':>6}" + ("" if a.no_scipy else f" {'scipy':>7} {'rollouts':>8} {'scipy s':>7} {'>= scipy':>8}"))
     print(head)
     rows = []
-    for tr in trials:
-        r = fit.fit_trial(tr, seed=a.seed, progress=False)
+    for tr, seed in [(tr, s) for tr in trials for s in seeds]:
+        r = fit.fit_trial(tr, population=a.population, generations=a.generations, restarts=a.restarts,
+                          polish_evaluations=a.polish, seed=seed, progress=False)
         c = fit.flip_check(r, tr)
-        row = {"trial": tr.id, "plant": r.settings["plant"], "score": r.score,
+        row = {"trial": tr.id, "seed": seed, "plant": r.settings["plant"], "score": r.score,
                "restart_scores": [x["score"] for x in r.restarts], "evaluations": r.evaluations,
                "elapsed_s": r.elapsed_s, **c}
-        line = (f"{tr.id:<8} {row['plant']:<6} {r.score:7.4f} {' '.join(f'{v:.4f}' for v in row['restart_scores']):<26} "
+        line = (f"{tr.id:<8} {seed:4d} {row['plant']:<6} {r.score:7.4f} {' '.join(f'{v:.4f}' for v in row['restart_scores']):<26} "
                 f"{c['r2_tongue_x']:8.3f} {c['r2_tongue_y']:8.3f} {c['excursion_ratio']:9.3f} {'yes' if c['found'] else 'NO':>5} "
                 f"{r.elapsed_s:6.1f}")
         if not a.no_scipy:
-            s = scipy_fit(tr, int(a.scipy_factor * r.evaluations), a.seed)
+            s = scipy_fit(tr, int(a.scipy_factor * r.evaluations), seed)
             row["scipy"] = s
             line += f" {s['score']:7.4f} {s['evaluations']:8d} {s['elapsed_s']:7.1f} {'yes' if r.score >= s['score'] else 'NO':>8}"
         print(line, flush=True)
         rows.append(row)
     found = sum(r["found"] for r in rows)
-    print(f"flip found on {found}/{len(rows)} trials", end="")
+    print(f"flip found on {found}/{len(rows)} fits", end="")
     if not a.no_scipy:
         print(f"; fit >= scipy on {sum(r['score'] >= r['scipy']['score'] for r in rows)}/{len(rows)}", end="")
     print()
