@@ -356,7 +356,7 @@ def simulate_fit(fit: FitResult, trial: Trial, plant: Optional[Plant] = None, *,
 #: "Finds the flip": the fitted tongue tip's peak excursion (largest distance from where it
 #: starts) is within this factor of the observed trial's, and the tongue tip's x and y paths
 #: have at least these r². A missed flip (the tongue stays in while the jaw opens and closes on
-#: time) scores excursion ratios of 0.1-0.55 and tongue r² far below; the mouth plant's fits
+#: time) scores excursion ratios mostly of 0.3-0.55, or tongue r² far below; the mouth plant's fits
 #: that do flip reach 0.6-0.95 of the synthetic trials' excursion (their generator adds what the
 #: open-loop model lacks, docs/data.md) with tongue x r² > 0.98.
 FLIP_EXCURSION_RATIO = (0.55, 1.45)
