@@ -1,8 +1,9 @@
 """The best open-loop control of a tracking episode (trajectory optimization, in Rust).
 
 :func:`optimize` searches free-form open-loop inputs — jaw torque, GG and HG excitation, each a
-piecewise-linear profile through ``knots`` evenly spaced values within the action bounds — for
-the largest episode return of a TongueTrack env on one trial. Every candidate is rolled out by
+profile through ``knots`` free knots (a time in [0, 1] of the episode and a value within the
+action bounds; linear between them in time order, the end values held outside, so two knots
+close in time make a step) — for the largest episode return of a TongueTrack env on one trial. Every candidate is rolled out by
 the env's own native step (``frogtongue::trajopt``: the same reward, action mapping and plant
 the learned controllers meet), a whole differential-evolution population as one batch of envs
 stepped in parallel with the GIL released; ``restarts`` independent seeded runs, best kept. The
@@ -25,8 +26,9 @@ from .errors import InputError
 
 __all__ = ["TrajoptResult", "TrajoptPolicy", "optimize", "DEFAULTS"]
 
-#: Default budget: 16 knots per channel, 2 restarts of a 32 × 60 differential evolution.
-DEFAULTS = {"knots": 16, "population": 32, "generations": 60, "restarts": 2}
+#: Default budget (the trajopt row of agents.compare): 8 free knots per channel, 2 restarts of a
+#: 32 × 60 differential evolution (3,904 rollouts).
+DEFAULTS = {"knots": 8, "population": 32, "generations": 60, "restarts": 2}
 
 
 class TrajoptPolicy:
@@ -135,7 +137,7 @@ def optimize(env: Any, trial: Any = None, *, knots: int = DEFAULTS["knots"],
     own = getattr(base, "_init_kwargs", None) or {}
     env_kwargs = {k: own[k] for k in ("max_excitation",) if k in own and tuple(own[k]) != (1.0, 1.0)}
     settings = dict(kw, mutation=mutation, crossover=crossover, lower=lo, upper=hi, env_kwargs=env_kwargs,
-                    profile="piecewise linear through evenly spaced knots, normalized actions",
+                    profile="piecewise linear through free knots (time, value), normalized actions",
                     optimizer="differential evolution rand/1/bin, independent seeded restarts, best by return")
     return TrajoptResult(trial_id=ids[ref], actions=np.asarray(out["actions"], dtype=np.float32),
                          episode_return=float(out["return"]), x=list(out["x"]), history=list(out["history"]),
