@@ -38,9 +38,16 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .train import EVAL_TRIALS, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials_by_id
+from .train import EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials_by_id
 
 CONTROLLERS = ("random", "zero", "openloop", "ppo", "sac")
+#: The rows of the PreyCapture-v0 block (fresh prey per episode; no reference trial, so no open-loop fit).
+PREY_CONTROLLERS = ("random", "zero", "ppo", "sac")
+#: Learned rows beyond the default table, for ablations (``--controllers zero,sac,tqc,crossq``):
+#: sb3-contrib's TQC and CrossQ, configs in agents/configs/{tqc,crossq}.yml.
+OPTIONAL_CONTROLLERS = ("tqc", "crossq")
+#: The controllers trained with RL (one policy per algorithm and seed, per task).
+LEARNED = ("ppo", "sac") + OPTIONAL_CONTROLLERS
 SERIES = ("gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y")
 SUCCESS_TONGUE_RMSE_M = 0.002
 #: Env arguments of a trained policy that evaluation keeps: they map actions to inputs and change no reward.
@@ -49,14 +56,23 @@ ACTION_KWARGS = ("max_excitation",)
 EVAL_KWARGS = ACTION_KWARGS + ("plant",)
 #: The columns of ``results.csv``, in order (a sweep appends its own: variant, algo, env, plant).
 FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES] + [f"rmse_{k}" for k in SERIES] \
-    + ["rmse_tongue_mm", "effort", "success"]
+    + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 24, "fit_generations": 20,
-                "gif_frames": 60},
-    "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "gif_frames": 8},
+                "gif_frames": 60, "prey_ppo_steps": 300_000, "prey_sac_steps": 20_000, "prey_episodes": 10,
+                "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000},
+    "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "gif_frames": 8,
+              "prey_ppo_steps": 2_000, "prey_sac_steps": 800, "prey_episodes": 2, "tqc_steps": 800,
+              "crossq_steps": 800, "prey_tqc_steps": 800, "prey_crossq_steps": 800},
 }
+#: The rliable IQM table's scores (agents.stats): normalized return and tongue RMSE.
+IQM_KEYS = ("norm_return", "rmse_tongue_mm")
+IQM_LABELS = {"norm_return": "IQM norm. return", "rmse_tongue_mm": "IQM tongue RMSE mm"}
+IQM_FMTS = {"norm_return": "{:.3f}", "rmse_tongue_mm": "{:.2f}"}
+COLORS = {"random": "0.6", "zero": "C7", "openloop": "C1", "ppo": "C0", "sac": "C2"}
 QUICK_OVERRIDES = {"ppo": {"n_steps": 250, "batch_size": 250, "n_epochs": 2},
-                   "sac": {"learning_starts": 400, "batch_size": 64}}
+                   "sac": {"learning_starts": 400, "batch_size": 64}, "tqc": {"learning_starts": 400, "batch_size": 64},
+                   "crossq": {"learning_starts": 400, "batch_size": 64}}
 # Student t 0.975 quantiles, df = 1..30.
 _T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
          2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
@@ -96,19 +112,20 @@ def rollout(policy, trial, seed: int, raw: bool = False, env_id: str = TRACK) ->
     s = env.unwrapped.observation_structure
     idx = [s[k] for k in ("gape", "jaw_tip_x", "jaw_tip_y", "tongue_tip_x", "tongue_tip_y")]
     obs, info = env.reset(seed=seed)
-    t, paths, inputs, ret, done = [info["sim_time_s"]], [obs[idx].astype(float)], [], 0.0, False
+    t, paths, inputs, ret, done, pen = [info["sim_time_s"]], [obs[idx].astype(float)], [], 0.0, False, 0.0
     while not done:
         action, _ = policy.predict(obs, deterministic=True)
         obs, r, term, trunc, info = env.step(np.asarray(action, np.float32).reshape(3))
         ret += float(r)
         done = term or trunc
+        pen = max(pen, float(info.get("penetration_m", 0.0)))
         t.append(info["sim_time_s"])
         paths.append(obs[idx].astype(float))
         inputs.append((info["jaw_torque_n_m"], info["excitation_gg"], info["excitation_hg"]))
     env.close()
     p = np.asarray(paths)
     return {"time_s": np.asarray(t), "gape_rad": p[:, 0], "jaw_tip_xy_m": p[:, 1:3], "tongue_tip_xy_m": p[:, 3:5],
-            "inputs": np.asarray(inputs), "return": ret}
+            "inputs": np.asarray(inputs), "return": ret, "penetration_m": pen}
 
 
 def score(ro: dict, trial) -> dict:
@@ -137,7 +154,8 @@ def score(ro: dict, trial) -> dict:
     tongue_rmse = float(np.sqrt(np.nanmean(d2)))
     exc = ro["inputs"][:, 1:3]
     out.update({"rmse_tongue_mm": tongue_rmse * 1e3, "effort": float(np.mean(np.sum(exc ** 2, axis=1))),
-                "success": float(tongue_rmse < SUCCESS_TONGUE_RMSE_M)})
+                "success": float(tongue_rmse < SUCCESS_TONGUE_RMSE_M),
+                "penetration_mm": float(ro.get("penetration_m", float("nan"))) * 1e3})
     return out
 
 
@@ -145,6 +163,38 @@ def evaluate_one(controller: str, policy, trial, seed: int, raw: bool = False, e
     """One row of ``results.csv`` (controller, trial, seed, return, :func:`score`) and its rollout."""
     ro = rollout(policy, trial, seed=seed, raw=raw, env_id=env_id)
     return {"controller": controller, "trial": trial.id, "seed": seed, "return": ro["return"], **score(ro, trial)}, ro
+
+
+def prey_episodes(controller: str, policy, seed: int, episodes: int, env_id: str = PREY) -> list:
+    """Rows of the PreyCapture block: ``episodes`` fresh prey (reset seed ``seed * 1000 + k``, the same
+    prey for every controller of a seed), each: return, success (``is_success``: the prey inside the
+    closed mouth), caught (the prey adhered at some step), length, effort (mean of e_GG² + e_HG²) and
+    the deepest tongue penetration into bone (``info["penetration_m"]``, mm). The env keeps the
+    policy's action mapping (:func:`eval_env_kwargs`), the default reward and no randomization."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, **eval_env_kwargs(policy))
+    rows = []
+    for k in range(episodes):
+        obs, info = env.reset(seed=seed * 1000 + k)
+        row = {"controller": controller, "trial": f"prey_{k}", "seed": seed, "prey_x_m": info["prey_x_m"],
+               "prey_y_m": info["prey_y_m"], "prey_mass_kg": info.get("prey_mass_kg", float("nan"))}
+        ret, exc, pen, caught, n, done = 0.0, [], 0.0, False, 0, False
+        while not done:
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, r, term, trunc, info = env.step(np.asarray(action, np.float32).reshape(3))
+            ret += float(r)
+            n += 1
+            exc.append((info["excitation_gg"], info["excitation_hg"]))
+            pen = max(pen, float(info["penetration_m"]))
+            caught = caught or bool(info["adhered"])
+            done = term or trunc
+        e = np.asarray(exc, float)
+        row.update({"return": ret, "success": float(bool(info["is_success"])), "caught": float(caught), "length": n,
+                    "effort": float(np.mean(np.sum(e ** 2, axis=1))), "penetration_mm": pen * 1e3})
+        rows.append(row)
+    env.close()
+    return rows
 
 
 def ci95(values) -> tuple:
@@ -160,33 +210,54 @@ def ci95(values) -> tuple:
 TABLE_COLS = [("return", "return", "{:.1f}"), ("r2_gape", "r² gape", "{:.3f}"), ("r2_jaw_x", "r² jaw x", "{:.3f}"),
               ("r2_jaw_y", "r² jaw y", "{:.3f}"), ("r2_tongue_x", "r² tng x", "{:.3f}"),
               ("r2_tongue_y", "r² tng y", "{:.3f}"), ("rmse_tongue_mm", "tongue RMSE mm", "{:.2f}"),
-              ("effort", "effort", "{:.3f}"), ("success", "success", "{:.2f}")]
+              ("effort", "effort", "{:.3f}"), ("success", "success", "{:.2f}"),
+              ("penetration_mm", "max penetration mm", "{:.3f}")]
+#: Columns summarized by their maximum over every row (no CI): the deepest tongue penetration into
+#: bone of any episode (issue 10's bound is 0.2 mm).
+MAX_COLS = ("penetration_mm",)
 
 
-def summarize(rows: list, controllers) -> dict:
+#: The PreyCapture-v0 block's columns (per episode; the per-seed mean over episodes, then mean ± CI).
+PREY_COLS = [("return", "return", "{:.1f}"), ("success", "success", "{:.2f}"), ("caught", "caught", "{:.2f}"),
+             ("length", "episode steps", "{:.1f}"), ("effort", "effort", "{:.3f}"),
+             ("penetration_mm", "max penetration mm", "{:.3f}")]
+PREY_FIELDS = ["controller", "trial", "seed", "prey_x_m", "prey_y_m", "prey_mass_kg"] + [k for k, _, _ in PREY_COLS]
+
+
+def summarize(rows: list, controllers, cols=None) -> dict:
+    """Per controller and column of ``cols`` (default :data:`TABLE_COLS`): mean ± 95 % CI over seeds
+    of the per-seed mean over rows (:data:`MAX_COLS`: the maximum over every row)."""
+    cols = TABLE_COLS if cols is None else cols
     summary = {}
+    nan = float("nan")
     for c in controllers:
         mine = [r for r in rows if r["controller"] == c]
         seeds = sorted({r["seed"] for r in mine})
         summary[c] = {}
-        for key, _, _ in TABLE_COLS:
-            per_seed = [np.nanmean([r[key] for r in mine if r["seed"] == s]) if any(
-                np.isfinite(r[key]) for r in mine if r["seed"] == s) else float("nan") for s in seeds]
+        for key, _, _ in cols:
+            vals = [float(r.get(key, nan)) for r in mine]
+            if key in MAX_COLS:
+                m = float(np.nanmax(vals)) if np.any(np.isfinite(vals)) else nan
+                summary[c][key] = {"mean": m, "ci95": nan, "n_seeds": len(seeds), "max": m}
+                continue
+            per_seed = [np.nanmean([r.get(key, nan) for r in mine if r["seed"] == s]) if any(
+                np.isfinite(r.get(key, nan)) for r in mine if r["seed"] == s) else float("nan") for s in seeds]
             m, h = ci95(per_seed)
             summary[c][key] = {"mean": m, "ci95": h, "n_seeds": len(seeds)}
     return summary
 
 
-def format_table(summary: dict) -> str:
+def format_table(summary: dict, cols=None) -> str:
     def cell(d, fmt):
         if not np.isfinite(d["mean"]):
             return "n/a"
         return fmt.format(d["mean"]) + (" ± " + fmt.format(d["ci95"]) if np.isfinite(d["ci95"]) else "")
 
-    head = "| controller | " + " | ".join(lab for _, lab, _ in TABLE_COLS) + " |"
-    lines = [head, "|" + "---|" * (len(TABLE_COLS) + 1)]
+    cols = TABLE_COLS if cols is None else cols
+    head = "| controller | " + " | ".join(lab for _, lab, _ in cols) + " |"
+    lines = [head, "|" + "---|" * (len(cols) + 1)]
     for c, s in summary.items():
-        lines.append(f"| {c} | " + " | ".join(cell(s[k], f) for k, _, f in TABLE_COLS) + " |")
+        lines.append(f"| {c} | " + " | ".join(cell(s[k], f) for k, _, f in cols) + " |")
     return "\n".join(lines)
 
 
@@ -208,7 +279,7 @@ def _plots(out: pathlib.Path, trials, rollouts: dict, controllers) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = {"random": "0.6", "zero": "C7", "openloop": "C1", "ppo": "C0", "sac": "C2"}
+    colors = dict(COLORS)
     others = [c for c in controllers if c not in colors]  # a sweep's variants
     colors.update({c: f"C{(3 + i) % 10}" for i, c in enumerate(others)})
     learned = [c for c in controllers if c not in ("random", "zero")]
@@ -330,13 +401,33 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: The shipped small policies (``python -m agents.compare --load pretrained``; agents/pretrained/README.md).
+PRETRAINED_DIR = pathlib.Path(__file__).resolve().parent / "pretrained"
+
+
+def policy_folder(root, algo: str, seed: int, task: str = "track") -> pathlib.Path:
+    """Where a run keeps one policy: ``ROOT/{algo}_s{seed}`` (TongueTrack), ``ROOT/prey_{algo}_s{seed}`` (PreyCapture)."""
+    return pathlib.Path(root) / (f"{algo}_s{seed}" if task == "track" else f"prey_{algo}_s{seed}")
+
+
+def _load_root(load: str) -> pathlib.Path:
+    return PRETRAINED_DIR if load == "pretrained" else pathlib.Path(load)
+
+
 def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: Optional[str] = None,
         controllers=CONTROLLERS, eval_trials=EVAL_TRIALS, train_trials=TRAIN_TRIALS, budget: Optional[dict] = None,
-        verbose: bool = True, argv=None, jobs: Optional[int] = None, configs: Optional[dict] = None) -> dict:
-    import frogtongue
+        verbose: bool = True, argv=None, jobs: Optional[int] = None, configs: Optional[dict] = None,
+        prey_controllers=PREY_CONTROLLERS) -> dict:
+    """Train (or ``load``: a folder of policies, or ``"pretrained"``), evaluate, write every artifact.
+
+    The TongueTrack-v1 table (``controllers`` on ``eval_trials``), its rliable IQM table and
+    performance profile, the learned-excitation timings (:mod:`agents.excitations`) and the
+    PreyCapture-v0 block (``prey_controllers`` on ``prey_episodes`` fresh prey per seed; empty: none).
+    """
     from frogtongue.animate import animate
     from frogtongue.fit import fit_trial, plant_for_trial, simulate_fit
 
+    from . import excitations, stats
     from .openloop import OpenLoopEMGPolicy
 
     t_start = time.perf_counter()
@@ -347,19 +438,23 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     trials = trials_by_id(eval_trials)
     log = (lambda *a: print(*a, file=sys.stderr, flush=True)) if verbose else (lambda *a: None)
     policies, train_jobs = {}, []
-    learned = [a for a in ("ppo", "sac") if a in controllers]
-    folder_of = {(a, s): (pathlib.Path(load) if load else outp / "policies") / f"{a}_s{s}"
-                 for a in learned for s in range(seeds)}
+    learned = [a for a in LEARNED if a in controllers]
+    prey_learned = [a for a in LEARNED if a in prey_controllers]
+    root = _load_root(load) if load else outp / "policies"
+    folder_of = {(task, a, s): policy_folder(root, a, s, task) for task, algos in (("track", learned),
+                                                                                  ("prey", prey_learned))
+                 for a in algos for s in range(seeds)}
     if not load:
-        for (algo, s), folder in folder_of.items():
-            train_jobs.append(dict(algo=algo, env_id=TRACK, timesteps=b[f"{algo}_steps"], seed=s, out=str(folder),
-                                   train_trials=list(train_trials), eval_trials=list(eval_trials),
+        for (task, algo, s), folder in folder_of.items():
+            steps = b[f"{algo}_steps"] if task == "track" else b[f"prey_{algo}_steps"]
+            train_jobs.append(dict(algo=algo, env_id=TRACK if task == "track" else PREY, timesteps=steps, seed=s,
+                                   out=str(folder), train_trials=list(train_trials), eval_trials=list(eval_trials),
                                    overrides=QUICK_OVERRIDES[algo] if quick else None, checkpoints=not quick,
                                    progress_bar=False, config=(configs or {}).get(algo)))
         train_all(train_jobs, default_jobs() if jobs is None else int(jobs), log)
-    for key, folder in folder_of.items():
-        policies[key] = LoadedPolicy(folder, key[0])
-    rows, rollouts, fits = [], {}, {}
+    for (task, algo, s), folder in folder_of.items():
+        policies[(algo, s) if task == "track" else ("prey", algo, s)] = LoadedPolicy(folder, algo)
+    rows, rollouts, fits, all_rollouts = [], {}, {}, {}
     for tr in trials:
         for s in range(seeds):
             for c in controllers:
@@ -378,8 +473,22 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
                 row, ro = evaluate_one(c, pol, tr, s, raw=raw)
                 if s == 0:
                     rollouts[(c, tr.id)] = ro
+                all_rollouts[(c, tr.id, s)] = ro
                 rows.append(row)
         log(f"evaluated {tr.id}")
+    stats.add_normalized_return(rows)
+    iqm = stats.rliable_summary(rows, controllers, list(eval_trials), IQM_KEYS)
+    exc_rows = excitations.excitation_rows(all_rollouts, [c for c in controllers if c not in ("random", "zero")])
+    exc_summary = excitations.summarize(exc_rows)
+    prey_rows = []
+    for s in range(seeds):
+        for c in prey_controllers:
+            pol = _Random(s) if c == "random" else _Zero() if c == "zero" else policies[("prey", c, s)]
+            prey_rows += prey_episodes(c, pol, s, b["prey_episodes"])
+    if prey_controllers:
+        log(f"evaluated {PREY}: {b['prey_episodes']} prey per seed")
+    prey_summary = summarize(prey_rows, prey_controllers, PREY_COLS)
+    prey_iqm = stats.episodes_summary(prey_rows, prey_controllers, ("return", "success"))
     gifs = []
     tr0 = trials[0]
     plant = plant_for_trial(tr0)
@@ -394,21 +503,62 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     cmd = "python -m agents.compare " + " ".join(argv if argv is not None else sys.argv[1:])
     settings = {"command": cmd.strip(), "quick": quick, "seeds": seeds, "load": load, "budget": b,
                 "training_jobs": (default_jobs() if jobs is None else int(jobs)) if train_jobs else 0,
-                "configs": {a: str((configs or {}).get(a) or f"agents/configs/{a}.yml") for a in learned},
+                "configs": {a: str((configs or {}).get(a) or f"agents/configs/{a}.yml")
+                            for a in dict.fromkeys(learned + prey_learned)},
+                "env": TRACK, "prey_env": PREY, "prey_controllers": list(prey_controllers),
                 "train_trials": list(train_trials), "eval_trials": list(eval_trials), "controllers": list(controllers),
                 "success": f"tongue-tip RMSE < {SUCCESS_TONGUE_RMSE_M * 1e3:.0f} mm",
                 "ci": "95 % Student t over seeds of the per-seed mean over held-out trials",
+                "iqm": f"rliable IQM over seeds × trials, 95 % stratified bootstrap CI ({stats.REPS} resamples, "
+                       f"seed {stats.BOOTSTRAP_SEED}); norm. return = 1 − R / R_zero per trial",
                 "versions": _versions(), "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
                 "elapsed_s": time.perf_counter() - t_start}
-    header = (f"held-out trials {', '.join(eval_trials)}; {seeds} seeds; PPO {b['ppo_steps']} / SAC {b['sac_steps']} "
-              f"env steps per seed on {', '.join(train_trials)}; open-loop fit DE pop {b['fit_population']} × "
-              f"{b['fit_generations']} generations; mean ± 95 % CI")
-    summary, table = write_outputs(outp, rows, controllers, settings, header, trials=trials, rollouts=rollouts)
+    trained = "loaded from " + (str(root) if load != "pretrained" else "agents/pretrained") if load else \
+        (" / ".join(f"{x.upper() if x != 'crossq' else 'CrossQ'} {b[x + '_steps']}" for x in learned)
+         + f" env steps per seed on {', '.join(train_trials)}")
+    header = (f"{TRACK}: held-out trials {', '.join(eval_trials)}; {seeds} seeds; {trained}; open-loop fit DE pop "
+              f"{b['fit_population']} × {b['fit_generations']} generations; mean ± 95 % CI")
+    iqm_table = stats.format_iqm_table(iqm, IQM_LABELS, IQM_FMTS)
+    exc_table = excitations.format_table(exc_summary)
+    notes = (f"IQM over seeds × held-out trials [95 % stratified-bootstrap CI] (rliable, {stats.REPS} resamples):\n\n"
+             f"{iqm_table}\n\nLearned excitations vs the fitted EMG (ms from mouth opening; mean ± 95 % CI over "
+             f"seeds):\n\n{exc_table}\n")
+    prey_header = prey_table = ""
+    if prey_controllers:
+        prey_trained = "" if load or not prey_learned else "; " + " / ".join(
+            f"{x.upper() if x != 'crossq' else 'CrossQ'} {b['prey_' + x + '_steps']}" for x in prey_learned) \
+            + " env steps per seed"
+        prey_header = (f"{PREY}: {b['prey_episodes']} fresh prey per seed, {seeds} seeds{prey_trained}; "
+                       "mean ± 95 % CI over seeds")
+        prey_table = format_table(prey_summary, PREY_COLS)
+        prey_iqm_table = stats.format_iqm_table(prey_iqm, {"return": "IQM return", "success": "IQM success"},
+                                                {"return": "{:.1f}", "success": "{:.2f}"})
+        notes += f"\n{prey_header}\n\n{prey_table}\n\nIQM over seeds × episodes:\n\n{prey_iqm_table}\n"
+    summary, table = write_outputs(outp, rows, controllers, settings, header, trials=trials, rollouts=rollouts,
+                                   notes=notes)
+    stats.performance_profile_plot(rows, controllers, list(eval_trials), outp / "performance_profile.png",
+                                   colors=COLORS)
+    excitations.plot({c: v for c, v in exc_summary.items()}, outp / "excitation_timing.png", colors=COLORS)
+    for name, data, fields in (("excitations.csv", exc_rows, ["controller", "muscle", "trial", "seed",
+                                                             *excitations.KEYS]),
+                               ("prey_results.csv", prey_rows, PREY_FIELDS)):
+        with open(outp / name, "w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=fields)
+            w.writeheader()
+            for r in data:
+                w.writerow({k: r.get(k, "") for k in fields})
+    data = json.loads((outp / "results.json").read_text(encoding="utf-8"))
+    data.update(iqm=iqm, excitations={"summary": exc_summary, "rows": exc_rows},
+                prey={"summary": prey_summary, "iqm": prey_iqm, "rows": prey_rows})
+    (outp / "results.json").write_text(json.dumps(data, indent=2, default=float) + "\n", encoding="utf-8")
     if verbose:
         print(header)
         print(table)
-        print(f"written to {outp}/ in {settings['elapsed_s']:.0f} s")
-    return {"rows": rows, "summary": summary, "table": table, "settings": settings, "gifs": gifs}
+        print()
+        print(notes)
+        print(f"written to {outp}/ in {time.perf_counter() - t_start:.0f} s")
+    return {"rows": rows, "summary": summary, "table": table, "settings": settings, "gifs": gifs, "iqm": iqm,
+            "excitations": exc_summary, "prey_rows": prey_rows, "prey_summary": prey_summary, "prey_iqm": prey_iqm}
 
 
 def main(argv=None) -> int:
@@ -417,25 +567,45 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="a tiny budget: the whole pipeline in well under a minute")
     p.add_argument("--out", default="out/compare")
     p.add_argument("--seeds", type=int, default=5)
-    p.add_argument("--load", default=None, help="a folder with {ppo,sac}_s{seed}/ policies (e.g. RUN/policies)")
+    p.add_argument("--load", default=None,
+                   help="a folder with {ppo,sac}_s{seed}/ and prey_{ppo,sac}_s{seed}/ policies (e.g. RUN/policies), "
+                        "or 'pretrained' (the small policies shipped in agents/pretrained)")
     p.add_argument("--ppo-steps", type=int, default=None)
     p.add_argument("--sac-steps", type=int, default=None)
+    p.add_argument("--prey-ppo-steps", type=int, default=None)
+    p.add_argument("--prey-sac-steps", type=int, default=None)
+    p.add_argument("--prey-episodes", type=int, default=None, help="fresh prey per seed in the PreyCapture block")
     p.add_argument("--controllers", default=",".join(CONTROLLERS))
+    p.add_argument("--prey-controllers", default=None,
+                   help=f"rows of the {PREY} block (default: those of --controllers it has, of {PREY_CONTROLLERS}; "
+                        "empty: no block)")
     p.add_argument("--ppo-config", default=None, help="RL-Zoo YAML for PPO (default agents/configs/ppo.yml)")
     p.add_argument("--sac-config", default=None, help="RL-Zoo YAML for SAC (default agents/configs/sac.yml)")
+    p.add_argument("--tqc-config", default=None, help="RL-Zoo YAML for TQC (default agents/configs/tqc.yml)")
+    p.add_argument("--crossq-config", default=None, help="RL-Zoo YAML for CrossQ (default agents/configs/crossq.yml)")
     p.add_argument("--jobs", type=int, default=None,
                    help="training processes at once (default: the usable cores); results do not depend on it")
     a = p.parse_args(argv)
-    budget = {k: v for k, v in (("ppo_steps", a.ppo_steps), ("sac_steps", a.sac_steps)) if v is not None}
+    budget = {k: v for k, v in (("ppo_steps", a.ppo_steps), ("sac_steps", a.sac_steps),
+                                ("prey_ppo_steps", a.prey_ppo_steps), ("prey_sac_steps", a.prey_sac_steps),
+                                ("prey_episodes", a.prey_episodes)) if v is not None}
     ctrl = tuple(c for c in a.controllers.split(",") if c)
-    bad = set(ctrl) - set(CONTROLLERS)
+    bad = set(ctrl) - set(CONTROLLERS + OPTIONAL_CONTROLLERS)
     if bad:
-        p.error(f"--controllers: unknown {sorted(bad)}; choose from {CONTROLLERS}")
+        p.error(f"--controllers: unknown {sorted(bad)}; choose from {CONTROLLERS + OPTIONAL_CONTROLLERS}")
+    prey_ctrl = tuple(c for c in a.prey_controllers.split(",") if c) if a.prey_controllers is not None else \
+        tuple(c for c in ctrl if c in PREY_CONTROLLERS + OPTIONAL_CONTROLLERS)
+    bad = set(prey_ctrl) - set(PREY_CONTROLLERS + OPTIONAL_CONTROLLERS)
+    if bad:
+        p.error(f"--prey-controllers: unknown {sorted(bad)}; choose from {PREY_CONTROLLERS + OPTIONAL_CONTROLLERS}")
+    if a.prey_episodes is not None and a.prey_episodes < 1:
+        p.error("--prey-episodes: must be >= 1")
     if a.jobs is not None and a.jobs < 1:
         p.error("--jobs: must be >= 1")
-    configs = {k: v for k, v in (("ppo", a.ppo_config), ("sac", a.sac_config)) if v}
+    configs = {k: v for k, v in (("ppo", a.ppo_config), ("sac", a.sac_config), ("tqc", a.tqc_config),
+                                 ("crossq", a.crossq_config)) if v}
     run(a.out, quick=a.quick, seeds=a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
-        configs=configs)
+        configs=configs, prey_controllers=prey_ctrl)
     return 0
 
 

@@ -283,7 +283,7 @@ def run_trial(spec: dict, out: str) -> dict:
     policy = LoadedPolicy(out, spec["algo"])
     rows, rollouts = [], {}
     if tracking:
-        for tr in trials_by_id(spec["eval_trials"]):
+        for tr in trials_by_id(spec["eval_trials"], spec["env"]):
             row, ro = evaluate_one(spec["controller"], policy, tr, spec["seed"], env_id=spec["env"])
             rows.append(row)
             rollouts[tr.id] = {k: np.asarray(v).tolist() for k, v in ro.items() if k != "return"}
@@ -446,7 +446,7 @@ def run_sweep(source, out: str, *, address: Optional[str] = None, num_cpus: Opti
               + (f"held-out trials {', '.join(sweep['eval_trials'])}; " if tracked else "")
               + "mean ± 95 % CI")
     summary, table = write_outputs(outp, rows, controllers, settings, header,
-                                   trials=trials_by_id(sweep["eval_trials"]) if tracked else None,
+                                   trials=trials_by_id(sweep["eval_trials"], tracked[0]) if tracked else None,
                                    rollouts=rollouts, fields=SWEEP_FIELDS, notes=notes)
     data = json.loads((outp / "results.json").read_text(encoding="utf-8"))
     data["failed"] = failed

@@ -1,6 +1,6 @@
 """Train an SB3 controller on a frogtongue env.
 
-    python -m agents.train --algo ppo --env frogtongue/TongueTrack-v0 [--timesteps N] [--seed S]
+    python -m agents.train --algo ppo --env frogtongue/TongueTrack-v1 [--timesteps N] [--seed S]
         [--out DIR] [--train-trials L-1_t1,...] [--eval-trials L-1_t3,...] [--config FILE]
 
 Hyperparameters come from ``agents/configs/{algo}.yml`` (RL-Zoo format, one entry per env id),
@@ -31,13 +31,47 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-TRACK = "frogtongue/TongueTrack-v0"
-PREY = "frogtongue/PreyStrike-v0"
+#: The main tasks, on the plant with a mouth: tracking (the comparison's table) and the whole capture.
+TRACK = "frogtongue/TongueTrack-v1"
+PREY = "frogtongue/PreyCapture-v0"
+#: The 2001 model's tasks (kept bit for bit; their configs stay in agents/configs).
+TRACK_V0 = "frogtongue/TongueTrack-v0"
+PREY_V0 = "frogtongue/PreyStrike-v0"
+#: Every env id agents.train has hyperparameters for.
+ENVS = (TRACK, PREY, TRACK_V0, PREY_V0, "frogtongue/PreyStrike-v1")
 CONFIG_DIR = pathlib.Path(__file__).resolve().parent / "configs"
 #: The default split of the shipped set: trials 1 and 2 of each individual train, trial 3 is held out.
 TRAIN_TRIALS = ("L-1_t1", "L-1_t2", "L-2_t1", "L-2_t2", "L-3_t1", "L-3_t2")
 EVAL_TRIALS = ("L-1_t3", "L-2_t3", "L-3_t3")
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "sac", "tqc", "crossq")
+#: Off-policy algorithms with a tanh-squashed Gaussian actor (SAC and its sb3-contrib relatives).
+SAC_LIKE = ("sac", "tqc", "crossq")
+
+
+def algo_class(algo: str):
+    """The SB3 class of ``algo``: PPO and SAC from stable-baselines3, TQC and CrossQ from sb3-contrib."""
+    if algo in ("tqc", "crossq"):
+        import sb3_contrib
+
+        return {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ}[algo]
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
+def _actor_class(algo: str):
+    """The class of the acting network a small export keeps (:func:`export_small`)."""
+    if algo == "ppo":
+        from stable_baselines3.common.policies import ActorCriticPolicy
+
+        return ActorCriticPolicy
+    if algo == "sac":
+        from stable_baselines3.sac.policies import Actor
+    elif algo == "tqc":
+        from sb3_contrib.tqc.policies import Actor
+    else:
+        from sb3_contrib.crossq.policies import Actor
+    return Actor
 
 
 def is_tracking(env_id: str) -> bool:
@@ -57,15 +91,18 @@ def load_config(algo: str, env_id: str, path: Optional[str] = None) -> dict:
     return dict(cfg[env_id])
 
 
-#: The agents train and compare on TongueTrack-v0 (the 2001 model), so on its reference set:
-#: frogtongue.synth v1 (data/trials-mallett-2001), not the mouth plant's default set.
-TRIAL_FAMILY = "mallett-2001"
+def trial_family(env_id: str = TRACK) -> Optional[str]:
+    """The reference set a tracking env is scored on: the 2001 model's (``"mallett-2001"``,
+    frogtongue.synth v1, data/trials-mallett-2001) for the ``-v0`` ids, else the default set of the
+    mouth plant (None: frogtongue.synth v2, data/trials)."""
+    return "mallett-2001" if env_id.endswith("-v0") else None
 
 
-def trials_by_id(ids: Sequence[str]) -> list:
+def trials_by_id(ids: Sequence[str], env_id: str = TRACK) -> list:
+    """The shipped trials ``ids`` of the reference set ``env_id`` tracks (:func:`trial_family`)."""
     import frogtongue
 
-    have = {t.id: t for t in frogtongue.load_trials(family=TRIAL_FAMILY)}
+    have = {t.id: t for t in frogtongue.load_trials(family=trial_family(env_id))}
     missing = [i for i in ids if i not in have]
     if missing:
         raise KeyError(f"unknown trial(s) {missing}; shipped: {sorted(have)}")
@@ -75,7 +112,7 @@ def trials_by_id(ids: Sequence[str]) -> list:
 def env_kwargs(env_id: str, trials: Optional[Sequence[str]], extra: Optional[dict] = None) -> dict:
     kw = dict(extra or {})
     if is_tracking(env_id) and trials:
-        kw["trials"] = trials_by_id(trials)
+        kw["trials"] = trials_by_id(trials, env_id)
     return kw
 
 
@@ -154,8 +191,8 @@ def set_initial_action(model, action: Sequence[float]) -> None:
 
     The last layer of the actor gets 1/100 of its weights (so the observation barely moves the
     mean at first; gradients still flow) and the bias that gives ``action``: the mean itself for
-    PPO's Gaussian, atanh of it for SAC's tanh-squashed Gaussian (clipped to ±0.95 so the
-    squash stays trainable).
+    PPO's Gaussian, atanh of it for SAC's (TQC's, CrossQ's) tanh-squashed Gaussian (clipped to
+    ±0.95 so the squash stays trainable).
     """
     import torch
 
@@ -190,7 +227,6 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     reading ``config``; :mod:`agents.sweep` ships entries to Ray workers this way.
     """
     import torch
-    from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.logger import configure
 
@@ -208,7 +244,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     out_dir = pathlib.Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     venv = make_venv(env_id, n_envs, seed, train_trials, normalize, extra_kwargs=extra, num_threads=num_threads)
-    cls = {"ppo": PPO, "sac": SAC}[algo]
+    cls = algo_class(algo)
     model = cls(policy, venv, seed=seed, verbose=verbose, **hyper)
     if action_init is not None:
         set_initial_action(model, action_init)
@@ -254,13 +290,33 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     return info
 
 
+#: The files of a small exported policy (:func:`export_small`): the acting network alone and the
+#: observation statistics, no optimizer state, critic or replay buffer.
+SMALL_POLICY = "policy.pt"
+SMALL_NORM = "obs_norm.npz"
+
+
+class _ObsNorm:
+    """VecNormalize's frozen observation normalization from its statistics (the same float operations)."""
+
+    def __init__(self, mean, var, epsilon: float, clip_obs: float) -> None:
+        self.mean, self.var = np.asarray(mean, np.float64), np.asarray(var, np.float64)
+        self.epsilon, self.clip_obs = float(epsilon), float(clip_obs)
+
+    def normalize_obs(self, obs):
+        return np.clip((obs - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip_obs,
+                       self.clip_obs).astype(np.float32)
+
+
 class LoadedPolicy:
-    """A saved SB3 model with its frozen VecNormalize observation statistics: ``predict(obs)``."""
+    """A saved SB3 policy with its frozen VecNormalize observation statistics: ``predict(obs)``.
+
+    ``folder`` holds either an :func:`train` output (``model.zip``, ``vecnormalize.pkl``) or a small
+    export of one (:func:`export_small`: ``policy.pt`` + ``obs_norm.npz``); both act the same, bit for bit.
+    """
 
     def __init__(self, folder, algo: Optional[str] = None) -> None:
         import pickle
-
-        from stable_baselines3 import PPO, SAC
 
         folder = pathlib.Path(folder)
         meta = json.loads((folder / "train.json").read_text(encoding="utf-8")) if (folder / "train.json").exists() else {}
@@ -268,8 +324,16 @@ class LoadedPolicy:
         #: The env arguments the policy was trained with; evaluation (agents.compare, agents.evaluate)
         #: keeps those that map actions (``max_excitation``), not randomization or reward weights.
         self.env_kwargs = dict(meta.get("env_kwargs") or {})
-        self.model = {"ppo": PPO, "sac": SAC}[algo].load(folder / "model.zip", device="cpu")
+        self.env_id = meta.get("env")
         self.norm = None
+        if not (folder / "model.zip").exists() and (folder / SMALL_POLICY).exists():
+            self.model = _actor_class(algo).load(str(folder / SMALL_POLICY), device="cpu")
+            self.model.set_training_mode(False)
+            if (folder / SMALL_NORM).exists():
+                with np.load(folder / SMALL_NORM) as z:
+                    self.norm = _ObsNorm(z["mean"], z["var"], float(z["epsilon"]), float(z["clip_obs"]))
+            return
+        self.model = algo_class(algo).load(folder / "model.zip", device="cpu")
         if (folder / "vecnormalize.pkl").exists():
             with open(folder / "vecnormalize.pkl", "rb") as fh:
                 self.norm = pickle.load(fh)
@@ -281,10 +345,37 @@ class LoadedPolicy:
         return self.model.predict(obs, deterministic=deterministic)
 
 
+def export_small(src, dst) -> dict:
+    """Write the acting part of the policy in ``src`` (an :func:`train` output) to ``dst``.
+
+    ``policy.pt``: PPO's ActorCriticPolicy (SB3's ``policy.save``: weights and constructor
+    arguments, no optimizer state) or SAC's actor alone (no critics, no replay buffer);
+    ``obs_norm.npz``: the VecNormalize observation mean, variance, epsilon and clip;
+    ``train.json``: the training settings (paths dropped). Returns the file sizes in bytes.
+    """
+    import pickle
+
+    src, dst = pathlib.Path(src), pathlib.Path(dst)
+    meta = json.loads((src / "train.json").read_text(encoding="utf-8"))
+    algo = meta["algo"]
+    model = algo_class(algo).load(src / "model.zip", device="cpu")
+    dst.mkdir(parents=True, exist_ok=True)
+    (model.policy if algo == "ppo" else model.actor).save(str(dst / SMALL_POLICY))
+    if (src / "vecnormalize.pkl").exists():
+        with open(src / "vecnormalize.pkl", "rb") as fh:
+            vn = pickle.load(fh)
+        np.savez(dst / SMALL_NORM, mean=vn.obs_rms.mean, var=vn.obs_rms.var, epsilon=np.float64(vn.epsilon),
+                 clip_obs=np.float64(vn.clip_obs))
+    small = {k: v for k, v in meta.items() if k not in ("model", "vecnormalize")}
+    small["exported_from"] = str(src)
+    (dst / "train.json").write_text(json.dumps(small, indent=2) + "\n", encoding="utf-8")
+    return {p.name: p.stat().st_size for p in sorted(dst.iterdir())}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__.split("\n")[0])
     p.add_argument("--algo", choices=ALGOS, default="ppo")
-    p.add_argument("--env", default=TRACK, choices=(TRACK, PREY))
+    p.add_argument("--env", default=TRACK, choices=ENVS)
     p.add_argument("--timesteps", type=int, default=None, help="default: the config's n_timesteps")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None)

@@ -21,15 +21,18 @@ from frogtongue.fit import fit_trial, simulate_fit  # noqa: E402
 
 from agents.compare import _Zero, rollout  # noqa: E402
 from agents.openloop import OpenLoopEMGPolicy  # noqa: E402
-from agents.train import LoadedPolicy, load_config, make_venv, set_initial_action, train, trials_by_id  # noqa: E402
+from agents.train import PREY, TRACK, TRACK_V0, LoadedPolicy, load_config, make_venv, set_initial_action, train, \
+    trials_by_id  # noqa: E402
 
 
 @pytest.mark.parametrize("tid", ["L-1_t3", "L-2_t3"])
 def test_openloop_policy_reproduces_simulate(tid):
-    tr = trials_by_id([tid])[0]
+    # On the 2001 model (TongueTrack-v0 and its v1 set). On the mouth plant the bone contacts
+    # amplify the step-hold difference (docs/policies.md measures it), so no such bound holds there.
+    tr = trials_by_id([tid], TRACK_V0)[0]
     fit = fit_trial(tr, population=12, generations=4, seed=0, progress=False)
     pol = OpenLoopEMGPolicy(fit, tr)
-    env = gym.make("frogtongue/TongueTrack-v0", trials=[tr], action_mode="raw")
+    env = gym.make(TRACK_V0, trials=[tr], action_mode="raw")
     s = env.unwrapped.observation_structure
     obs, info = env.reset(seed=0)
     t, tip, jaw, gape, done = [info["sim_time_s"]], [obs[[s["tongue_tip_x"], s["tongue_tip_y"]]]], \
@@ -59,7 +62,7 @@ def test_openloop_policy_reproduces_simulate(tid):
 
 def test_configs_load():
     for algo in ("ppo", "sac"):
-        for env_id in ("frogtongue/TongueTrack-v0", "frogtongue/PreyStrike-v0"):
+        for env_id in (TRACK, PREY, "frogtongue/TongueTrack-v0", "frogtongue/PreyStrike-v0"):
             cfg = load_config(algo, env_id)
             # no device key: RL Zoo passes --device to the algorithm itself (agents.train: cpu)
             assert "device" not in cfg and cfg["normalize"] is True
@@ -121,7 +124,7 @@ def test_training_saves_env_kwargs_and_evaluation_applies_only_the_action_mappin
     # the randomization it trained with is not applied at evaluation: same plant as any controller
     import gymnasium as gym
 
-    env = gym.make("frogtongue/TongueTrack-v0", trials=[tr], max_excitation=(0.3, 0.05))
+    env = gym.make(TRACK, trials=[tr], max_excitation=(0.3, 0.05))
     obs, _ = env.reset(seed=0)
     assert sum(episode_rewards(pol, env, obs)) == ro["return"]
     with pytest.raises(ValueError, match="action_init"):
@@ -157,7 +160,8 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     out = tmp_path / "run"
     assert main(["--quick", "--seeds", "2", "--out", str(out)]) == 0
     for name in ("results.csv", "results.json", "table.md", "paths.png", "excitations.png", "strike_openloop.gif",
-                 "strike_ppo.gif", "command.txt"):
+                 "strike_ppo.gif", "command.txt", "performance_profile.png", "excitation_timing.png", "excitations.csv",
+                 "prey_results.csv"):
         assert (out / name).stat().st_size > 0, name
     with open(out / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -170,6 +174,23 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     data = json.loads((out / "results.json").read_text())
     assert set(data["summary"]) == {"random", "zero", "openloop", "ppo", "sac"}
     assert "python -m agents.compare --quick" in (out / "command.txt").read_text()
+    # issue 10: the deepest tongue penetration into bone of every episode is a column, its maximum a table cell
+    assert all(float(r["penetration_mm"]) >= 0.0 for r in rows)
+    assert data["summary"]["ppo"]["penetration_mm"]["max"] == max(float(r["penetration_mm"]) for r in rows
+                                                                  if r["controller"] == "ppo")
+    # rliable: IQM inside its stratified-bootstrap CI; the zero controller is the normalization's 0
+    for key in ("norm_return", "rmse_tongue_mm"):
+        for c, d in data["iqm"][key].items():
+            assert d["ci_low"] <= d["iqm"] <= d["ci_high"], (key, c, d)
+    assert data["iqm"]["norm_return"]["zero"]["iqm"] == 0.0
+    # the PreyCapture block: every controller on the same fresh prey per seed
+    with open(out / "prey_results.csv", newline="") as fh:
+        prey = list(csv.DictReader(fh))
+    assert len(prey) == 4 * 2 * 2 and {r["controller"] for r in prey} == {"random", "zero", "ppo", "sac"}
+    assert len({(r["prey_x_m"], r["prey_y_m"]) for r in prey if r["seed"] == "0"}) == 2
+    assert set(data["prey"]["summary"]) == {"random", "zero", "ppo", "sac"}
+    # the learned-excitation timings: a row per learned controller x muscle x trial x seed
+    assert len(data["excitations"]["rows"]) == 3 * 2 * 3 * 2
     # reloading the saved policies gives the same learned rows
     out2 = tmp_path / "reload"
     assert main(["--quick", "--seeds", "2", "--out", str(out2), "--load", str(out / "policies"),
@@ -180,18 +201,36 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     key = lambda r: (r["controller"], r["trial"], r["seed"])  # noqa: E731
     assert sorted(map(key, again)) == sorted(map(key, first))
     assert {key(r): r["return"] for r in again} == {key(r): r["return"] for r in first}
+    with open(out2 / "prey_results.csv", newline="") as fh:
+        prey_again = list(csv.DictReader(fh))
+    assert {key(r): r["return"] for r in prey_again} == {key(r): r["return"] for r in prey if r["controller"] in
+                                                         ("ppo", "sac")}
+    # the small export (acting network + observation statistics) rebuilds the same learned rows
+    from agents.export import export_all
+
+    sizes = export_all(out / "policies", tmp_path / "small")
+    assert set(sizes) == {f"{p}{a}_s{s}" for p in ("", "prey_") for a in ("ppo", "sac") for s in (0, 1)}
+    assert all(sum(files.values()) < 100_000 for files in sizes.values()), sizes
+    out4 = tmp_path / "small_run"
+    assert main(["--quick", "--seeds", "2", "--out", str(out4), "--load", str(tmp_path / "small"),
+                 "--controllers", "ppo,sac"]) == 0
+    with open(out4 / "results.csv", newline="") as fh:
+        assert {key(r): r["return"] for r in csv.DictReader(fh)} == {key(r): r["return"] for r in first}
+    with open(out4 / "prey_results.csv", newline="") as fh:
+        assert {key(r): r["return"] for r in csv.DictReader(fh)} == {key(r): r["return"] for r in prey_again}
     # TensorBoard and CSV logs beside each policy
     assert list((out / "policies" / "ppo_s0").glob("events.out.tfevents.*"))
     assert (out / "policies" / "ppo_s0" / "progress.csv").stat().st_size > 0
     # training in one process gives the same policies as the parallel workers
     out3 = tmp_path / "serial"
-    assert main(["--quick", "--seeds", "2", "--out", str(out3), "--controllers", "ppo", "--jobs", "1"]) == 0
+    assert main(["--quick", "--seeds", "2", "--out", str(out3), "--controllers", "ppo", "--prey-controllers", "",
+                 "--jobs", "1"]) == 0
     with open(out3 / "results.csv", newline="") as fh:
         serial = list(csv.DictReader(fh))
     assert {key(r): r["return"] for r in serial} == {key(r): r["return"] for r in rows if r["controller"] == "ppo"}
 
 
-@pytest.mark.parametrize("env_id", ["frogtongue/PreyStrike-v0", "frogtongue/TongueTrack-v0"])
+@pytest.mark.parametrize("env_id", [PREY, TRACK, "frogtongue/PreyStrike-v0", "frogtongue/TongueTrack-v0"])
 def test_evaluate_scores_a_saved_policy_on_fresh_episodes(tmp_path, env_id, capsys):
     from agents.evaluate import evaluate, main
 
@@ -200,7 +239,7 @@ def test_evaluate_scores_a_saved_policy_on_fresh_episodes(tmp_path, env_id, caps
     res = evaluate(tmp_path, episodes=4, seed=7, trials=["L-1_t3", "L-2_t3"])
     assert res["env"] == env_id and len(res["rows"]) == 4
     assert all(r["success"] in (0.0, 1.0) and r["length"] >= 1 for r in res["rows"])
-    if env_id.endswith("TongueTrack-v0"):
+    if "TongueTrack" in env_id:
         assert [r["trial"] for r in res["rows"]] == ["L-1_t3", "L-2_t3", "L-1_t3", "L-2_t3"]
     else:  # a fresh prey per episode
         assert len({(r["prey_x_m"], r["prey_y_m"]) for r in res["rows"]}) == 4
@@ -208,5 +247,5 @@ def test_evaluate_scores_a_saved_policy_on_fresh_episodes(tmp_path, env_id, caps
     assert res["summary"]["return"]["mean"] == pytest.approx(m)
     assert evaluate(tmp_path, episodes=4, seed=7, trials=["L-1_t3", "L-2_t3"])["rows"] == res["rows"]  # deterministic
     assert main([str(tmp_path), "--episodes", "2", "--json", str(tmp_path / "e.json")]) == 0
-    assert "| return | success | length |" in capsys.readouterr().out
+    assert "| return | success | length | max penetration mm |" in capsys.readouterr().out
     assert json.loads((tmp_path / "e.json").read_text())["episodes"] == 2

@@ -224,11 +224,12 @@ def test_envs_default_to_their_family_set():
     assert v1.plant.name == "L-2"
 
 
-def test_agents_use_the_v1_set():
-    from agents.train import TRACK, trials_by_id
+def test_agents_use_the_set_of_the_plant_they_track():
+    from agents.train import TRACK, TRACK_V0, trials_by_id
 
-    assert TRACK == "frogtongue/TongueTrack-v0"
-    assert {t.provenance["generator"] for t in trials_by_id(["L-1_t1", "L-3_t3"])} == {synth.GENERATOR}
+    assert TRACK == "frogtongue/TongueTrack-v1"
+    assert {t.provenance["generator"] for t in trials_by_id(["L-1_t1", "L-3_t3"])} == {synth.GENERATOR_V2}
+    assert {t.provenance["generator"] for t in trials_by_id(["L-1_t1", "L-3_t3"], TRACK_V0)} == {synth.GENERATOR}
 
 
 def test_cli_trials_list_and_show_pick_the_family(tmp_path, capsys):

@@ -1,6 +1,6 @@
 # RL Zoo hyperparameters (rl_zoo3 format: one entry per env id); the same file trains with
 # `python -m agents.train` and, from the repository root, `python -m rl_zoo3.train --algo ppo
-# --env frogtongue/TongueTrack-v0 --gym-packages frogtongue --conf-file agents/configs/ppo.yml
+# --env frogtongue/TongueTrack-v1 --gym-packages frogtongue --conf-file agents/configs/ppo.yml
 # --device cpu` (docs/scaling.md). No `device:` key: RL Zoo passes --device itself (agents.train: cpu).
 # Tuned for 2 CPU cores: 8 native envs, 250-step episodes, ~5,000 env steps/s with training
 # (300k steps ~ 1 min per seed). Two settings make the strike learnable (docs/policies.md):
@@ -43,4 +43,42 @@ frogtongue/PreyStrike-v0:
   gae_lambda: 0.95
   learning_rate: 0.0005
   ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+# The main tasks on the plant with a mouth (agents.train.TRACK, PREY): the same settings as the
+# 2001 model's TongueTrack-v0 above (docs/policies.md measures them there).
+frogtongue/TongueTrack-v1:
+  n_envs: 8
+  n_timesteps: 300000
+  policy: MlpPolicy
+  normalize: true
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
+  n_steps: 500
+  batch_size: 250
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.001
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+frogtongue/PreyCapture-v0:
+  n_envs: 8
+  n_timesteps: 300000
+  policy: MlpPolicy
+  normalize: true
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
+  n_steps: 500
+  batch_size: 250
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.001
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

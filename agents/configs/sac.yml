@@ -34,3 +34,41 @@ frogtongue/PreyStrike-v0:
   train_freq: 1
   gradient_steps: 1
   policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"
+# The main tasks on the plant with a mouth (agents.train.TRACK, PREY): TongueTrack-v0's settings.
+frogtongue/TongueTrack-v1:
+  n_envs: 8
+  n_timesteps: 40000
+  policy: MlpPolicy
+  normalize: true
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
+  learning_rate: 0.001
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.98
+  tau: 0.02
+  train_freq: 1
+  gradient_steps: 2
+  # the entropy coefficient is learned starting from 0.01, not SB3's 1.0 (docs/policies.md)
+  ent_coef: auto_0.01
+  policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"
+frogtongue/PreyCapture-v0:
+  n_envs: 8
+  n_timesteps: 40000
+  policy: MlpPolicy
+  normalize: true
+  env_kwargs: {max_excitation: [0.4, 0.1]}
+  callback:
+    - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
+  learning_rate: 0.001
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.98
+  tau: 0.02
+  train_freq: 1
+  gradient_steps: 2
+  ent_coef: auto_0.01
+  policy_kwargs: "dict(log_std_init=-2, net_arch=[64, 64])"

@@ -27,3 +27,19 @@ frogtongue/PreyStrike-v0:
   learning_rate: 0.0005
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+# The same on the plant with a mouth (agents.train.TRACK).
+frogtongue/TongueTrack-v1:
+  n_envs: 8
+  n_timesteps: 300000
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 500
+  batch_size: 250
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.001
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
