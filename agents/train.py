@@ -204,6 +204,8 @@ def set_initial_action(model, action: Sequence[float]) -> None:
         layer, bias = policy.action_net, a
     elif hasattr(policy, "actor") and hasattr(policy.actor, "mu"):  # SAC
         layer, bias = policy.actor.mu, np.arctanh(np.clip(a, -0.95, 0.95))
+        if isinstance(layer, torch.nn.Sequential):  # gSDE: Linear then Hardtanh(±clip_mean)
+            layer = layer[0]
     else:
         raise ValueError(f"action_init: unsupported policy {type(policy).__name__}")
     with torch.no_grad():

@@ -88,12 +88,15 @@ def test_configs_load():
     assert set(prey) - set(cfg) == {"callback", "env_kwargs"} and all(cfg[k] == prey[k] for k in cfg)
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "sac_gsde", "tqc", "crossq"])
 def test_action_init_makes_the_untrained_policy_send_that_action(algo):
-    from stable_baselines3 import PPO, SAC
+    if algo in ("tqc", "crossq"):
+        pytest.importorskip("sb3_contrib")
+    from agents.train import algo_class
 
     venv = make_venv("frogtongue/TongueTrack-v0", 2, 0, ["L-1_t1"], normalize=False)
-    model = {"ppo": PPO, "sac": SAC}[algo]("MlpPolicy", venv, seed=0, device="cpu")
+    kw = {"use_sde": True} if algo == "sac_gsde" else {}
+    model = algo_class(algo.split("_")[0])("MlpPolicy", venv, seed=0, device="cpu", **kw)
     target = np.array([0.3, -1.0, -1.0], np.float32)
     set_initial_action(model, target)
     want = target if algo == "ppo" else np.tanh(np.arctanh(np.clip(target, -0.95, 0.95)))  # SAC: tanh squash
@@ -102,7 +105,7 @@ def test_action_init_makes_the_untrained_policy_send_that_action(algo):
     act, _ = model.predict(obs, deterministic=True)
     assert np.max(np.abs(act - want)) < 0.05, act[:3]
     # without it SB3 starts near 0: half of each muscle's excitation range
-    fresh = {"ppo": PPO, "sac": SAC}[algo]("MlpPolicy", venv, seed=0, device="cpu")
+    fresh = algo_class(algo.split("_")[0])("MlpPolicy", venv, seed=0, device="cpu", **kw)
     assert np.max(np.abs(fresh.predict(obs, deterministic=True)[0][:, 1:] - want[1:])) > 0.3
     with pytest.raises(ValueError, match="action_init"):
         set_initial_action(model, [0.0, -1.0])
