@@ -42,7 +42,11 @@ from .train import EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train, 
 
 CONTROLLERS = ("random", "zero", "openloop", "ppo", "sac")
 #: The rows of the PreyCapture-v0 block (fresh prey per episode; no reference trial, so no open-loop fit).
-PREY_CONTROLLERS = ("random", "zero", "ppo", "sac")
+#: SAC is not among the defaults (it does not learn TongueTrack at the main job's budget, docs/policies.md,
+#: and the block would double the main job's training time); ``--prey-controllers random,zero,ppo,sac``.
+PREY_CONTROLLERS = ("random", "zero", "ppo")
+#: Every controller the block can have.
+PREY_ALLOWED = PREY_CONTROLLERS + ("sac",)
 #: Learned rows beyond the default table, for ablations (``--controllers zero,sac,tqc,crossq``):
 #: sb3-contrib's TQC and CrossQ, configs in agents/configs/{tqc,crossq}.yml.
 OPTIONAL_CONTROLLERS = ("tqc", "crossq")
@@ -59,10 +63,10 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 24, "fit_generations": 20,
-                "gif_frames": 60, "prey_ppo_steps": 300_000, "prey_sac_steps": 20_000, "prey_episodes": 10,
+                "gif_frames": 60, "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,
                 "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000},
     "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "gif_frames": 8,
-              "prey_ppo_steps": 2_000, "prey_sac_steps": 800, "prey_episodes": 2, "tqc_steps": 800,
+              "prey_ppo_steps": 2_000, "prey_sac_steps": 800, "prey_episodes": 2, "prey_seeds": 2, "tqc_steps": 800,
               "crossq_steps": 800, "prey_tqc_steps": 800, "prey_crossq_steps": 800},
 }
 #: The rliable IQM table's scores (agents.stats): normalized return and tongue RMSE.
@@ -441,9 +445,10 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     learned = [a for a in LEARNED if a in controllers]
     prey_learned = [a for a in LEARNED if a in prey_controllers]
     root = _load_root(load) if load else outp / "policies"
-    folder_of = {(task, a, s): policy_folder(root, a, s, task) for task, algos in (("track", learned),
-                                                                                  ("prey", prey_learned))
-                 for a in algos for s in range(seeds)}
+    prey_seeds = min(seeds, int(b["prey_seeds"]))
+    folder_of = {(task, a, s): policy_folder(root, a, s, task) for task, algos, n in (("track", learned, seeds),
+                                                                                     ("prey", prey_learned, prey_seeds))
+                 for a in algos for s in range(n)}
     if not load:
         for (task, algo, s), folder in folder_of.items():
             steps = b[f"{algo}_steps"] if task == "track" else b[f"prey_{algo}_steps"]
@@ -481,7 +486,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     exc_rows = excitations.excitation_rows(all_rollouts, [c for c in controllers if c not in ("random", "zero")])
     exc_summary = excitations.summarize(exc_rows)
     prey_rows = []
-    for s in range(seeds):
+    for s in range(prey_seeds):
         for c in prey_controllers:
             pol = _Random(s) if c == "random" else _Zero() if c == "zero" else policies[("prey", c, s)]
             prey_rows += prey_episodes(c, pol, s, b["prey_episodes"])
@@ -528,7 +533,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
         prey_trained = "" if load or not prey_learned else "; " + " / ".join(
             f"{x.upper() if x != 'crossq' else 'CrossQ'} {b['prey_' + x + '_steps']}" for x in prey_learned) \
             + " env steps per seed"
-        prey_header = (f"{PREY}: {b['prey_episodes']} fresh prey per seed, {seeds} seeds{prey_trained}; "
+        prey_header = (f"{PREY}: {b['prey_episodes']} fresh prey per seed, {prey_seeds} seeds{prey_trained}; "
                        "mean ± 95 % CI over seeds")
         prey_table = format_table(prey_summary, PREY_COLS)
         prey_iqm_table = stats.format_iqm_table(prey_iqm, {"return": "IQM return", "success": "IQM success"},
@@ -594,10 +599,10 @@ def main(argv=None) -> int:
     if bad:
         p.error(f"--controllers: unknown {sorted(bad)}; choose from {CONTROLLERS + OPTIONAL_CONTROLLERS}")
     prey_ctrl = tuple(c for c in a.prey_controllers.split(",") if c) if a.prey_controllers is not None else \
-        tuple(c for c in ctrl if c in PREY_CONTROLLERS + OPTIONAL_CONTROLLERS)
-    bad = set(prey_ctrl) - set(PREY_CONTROLLERS + OPTIONAL_CONTROLLERS)
+        tuple(c for c in ctrl if c in PREY_CONTROLLERS)
+    bad = set(prey_ctrl) - set(PREY_ALLOWED + OPTIONAL_CONTROLLERS)
     if bad:
-        p.error(f"--prey-controllers: unknown {sorted(bad)}; choose from {PREY_CONTROLLERS + OPTIONAL_CONTROLLERS}")
+        p.error(f"--prey-controllers: unknown {sorted(bad)}; choose from {PREY_ALLOWED + OPTIONAL_CONTROLLERS}")
     if a.prey_episodes is not None and a.prey_episodes < 1:
         p.error("--prey-episodes: must be >= 1")
     if a.jobs is not None and a.jobs < 1:
