@@ -189,9 +189,9 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     # the PreyCapture block: every controller on the same fresh prey per seed
     with open(out / "prey_results.csv", newline="") as fh:
         prey = list(csv.DictReader(fh))
-    assert len(prey) == 4 * 2 * 2 and {r["controller"] for r in prey} == {"random", "zero", "ppo", "sac"}
+    assert len(prey) == 3 * 2 * 2 and {r["controller"] for r in prey} == {"random", "zero", "ppo"}
     assert len({(r["prey_x_m"], r["prey_y_m"]) for r in prey if r["seed"] == "0"}) == 2
-    assert set(data["prey"]["summary"]) == {"random", "zero", "ppo", "sac"}
+    assert set(data["prey"]["summary"]) == {"random", "zero", "ppo"}
     # the learned-excitation timings: a row per learned controller x muscle x trial x seed
     assert len(data["excitations"]["rows"]) == 3 * 2 * 3 * 2
     # reloading the saved policies gives the same learned rows
@@ -206,13 +206,12 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     assert {key(r): r["return"] for r in again} == {key(r): r["return"] for r in first}
     with open(out2 / "prey_results.csv", newline="") as fh:
         prey_again = list(csv.DictReader(fh))
-    assert {key(r): r["return"] for r in prey_again} == {key(r): r["return"] for r in prey if r["controller"] in
-                                                         ("ppo", "sac")}
+    assert {key(r): r["return"] for r in prey_again} == {key(r): r["return"] for r in prey if r["controller"] == "ppo"}
     # the small export (acting network + observation statistics) rebuilds the same learned rows
     from agents.export import export_all
 
     sizes = export_all(out / "policies", tmp_path / "small")
-    assert set(sizes) == {f"{p}{a}_s{s}" for p in ("", "prey_") for a in ("ppo", "sac") for s in (0, 1)}
+    assert set(sizes) == {f"{a}_s{s}" for a in ("ppo", "sac", "prey_ppo") for s in (0, 1)}
     assert all(sum(files.values()) < 100_000 for files in sizes.values()), sizes
     out4 = tmp_path / "small_run"
     assert main(["--quick", "--seeds", "2", "--out", str(out4), "--load", str(tmp_path / "small"),
@@ -252,3 +251,26 @@ def test_evaluate_scores_a_saved_policy_on_fresh_episodes(tmp_path, env_id, caps
     assert main([str(tmp_path), "--episodes", "2", "--json", str(tmp_path / "e.json")]) == 0
     assert "| return | success | length | max penetration mm |" in capsys.readouterr().out
     assert json.loads((tmp_path / "e.json").read_text())["episodes"] == 2
+
+
+def test_pretrained_policies_are_small_and_evaluate_without_training(tmp_path, capsys):
+    """The shipped policies (agents/pretrained, exported from the main job's run): every learned row
+    of the table, tens of kB each, and ``agents.evaluate --pretrained`` scores one with no training."""
+    from agents.compare import PRETRAINED_DIR
+    from agents.evaluate import main, pretrained_names
+
+    names = pretrained_names()
+    assert set(names) == {f"{a}_s{s}" for a in ("ppo", "sac") for s in range(5)} | {f"prey_ppo_s{s}" for s in range(3)}
+    for n in names:
+        files = {p.name: p.stat().st_size for p in (PRETRAINED_DIR / n).iterdir()}
+        assert set(files) == {"policy.pt", "obs_norm.npz", "train.json"}, (n, files)  # no optimizer, buffer, critic
+        assert sum(files.values()) < 100_000, (n, files)
+    expected = json.loads((PRETRAINED_DIR / "expected.json").read_text())
+    for n in ("ppo_s0", "prey_ppo_s0"):
+        assert main(["--pretrained", n, "--episodes", "1", "--json", str(tmp_path / f"{n}.json")]) == 0
+        got = json.loads((tmp_path / f"{n}.json").read_text())["rows"][0]["return"]
+        # the main job's own number for this policy and episode (torch's CPU kernels may move the last digits)
+        assert got == pytest.approx(expected[n], rel=1e-3), (n, got, expected[n])
+    assert "| return | success | length |" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["--pretrained", "no_such_policy"])
