@@ -337,7 +337,10 @@ def write_outputs(outp: pathlib.Path, rows: list, controllers, settings: dict, h
     ``paths.png`` and ``excitations.png``. :mod:`agents.compare` and :mod:`agents.sweep` both
     write through here, so their outputs read the same way.
     """
+    from .stats import add_normalized_return
+
     outp.mkdir(parents=True, exist_ok=True)
+    add_normalized_return(rows)  # the same column whoever writes (NaN without a zero controller's rows)
     summary = summarize(rows, controllers)
     table = format_table(summary)
     with open(outp / "results.csv", "w", newline="", encoding="utf-8") as fh:
