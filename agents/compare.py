@@ -1,25 +1,36 @@
 """Learned controllers vs the paper's open-loop EMG control on held-out trials.
 
-    python -m agents.compare [--quick] [--out DIR] [--seeds N] [--load DIR] [--jobs J]
+    python -m agents.compare [--quick] [--out DIR] [--seeds N] [--load DIR|pretrained] [--jobs J]
         [--ppo-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE] [--controllers a,b]
+        [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N]
+
+Task: ``frogtongue/TongueTrack-v1`` (:data:`agents.train.TRACK`, the plant with a mouth) on the
+mouth plant's reference set, then a ``frogtongue/PreyCapture-v0`` block (:data:`agents.train.PREY`,
+fresh prey, success = the prey inside the closed mouth).
 
 Controllers: ``random`` (uniform actions), ``zero`` (torque 0, both muscles at the bottom of
 their excitation range: action ``[0, -1, -1]``, DESIGN §2.7), ``openloop`` (the paper's model:
 torque pulses + scaled EMG C(t) fitted per held-out trial with the Rust fitter, seed = run seed,
 replayed through ``action_mode="raw"``), ``ppo`` and ``sac`` (trained on the training trials,
-one policy per seed, final policy evaluated deterministically). Split of the shipped set:
-train on trials 1-2 of each individual (L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1, L-3_t2),
-evaluate on the held-out trial 3 of each (L-1_t3, L-2_t3, L-3_t3).
+one policy per seed, final policy evaluated deterministically); on request ``tqc`` and
+``crossq`` (sb3-contrib). Split of the shipped set: train on trials 1-2 of each individual
+(L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1, L-3_t2), evaluate on the held-out trial 3 of each
+(L-1_t3, L-2_t3, L-3_t3).
 
-Metrics per controller × trial × seed: episode return of TongueTrack-v0 (default weights), r²
-and RMSE of the five series against the *observed* trial at its frame times
-(:mod:`frogtongue.metrics`), tongue-tip RMSE (Euclidean, mm), muscle effort (mean over steps of
-e_GG² + e_HG²) and success (tongue-tip RMSE below 2 mm, PreyStrike's contact radius). The table
-gives mean and 95 % CI (Student t over the seeds of the per-seed mean over trials).
+Metrics per controller × trial × seed: episode return (default weights), r² and RMSE of the five
+series against the *observed* trial at its frame times (:mod:`frogtongue.metrics`), tongue-tip
+RMSE (Euclidean, mm), muscle effort (mean over steps of e_GG² + e_HG²), success (tongue-tip RMSE
+below 2 mm), the deepest tongue penetration into bone (``info["penetration_m"]``, mm) and the
+return normalized by the zero controller's. The table gives mean and 95 % CI (Student t over
+the seeds of the per-seed mean over trials); :mod:`agents.stats` adds rliable's IQM with
+stratified-bootstrap CIs and a performance profile, :mod:`agents.excitations` the learned
+bursts' timing against the fitted EMG.
 
-Writes into DIR: ``results.csv``, ``results.json``, ``table.md``, ``paths.png``,
-``excitations.png``, ``strike_openloop.gif``, ``strike_ppo.gif``, ``command.txt`` (the exact
-command and package versions) and ``policies/{ppo,sac}_s{seed}/`` (reload with ``--load``).
+Writes into DIR: ``results.csv``, ``prey_results.csv``, ``excitations.csv``, ``results.json``,
+``table.md``, ``paths.png``, ``excitations.png``, ``excitation_timing.png``,
+``performance_profile.png``, ``strike_openloop.gif``, ``strike_ppo.gif``, ``command.txt`` (the
+exact command and package versions) and ``policies/{ppo,sac}_s{seed}/``,
+``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained).
 """
 
 from __future__ import annotations

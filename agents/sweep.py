@@ -105,9 +105,9 @@ def _check_env(env_id: str, field: str) -> None:
 
 
 def _check_overrides(algo: str, overrides: dict, field: str) -> None:
-    from stable_baselines3 import PPO, SAC
+    from .train import algo_class
 
-    allowed = set(inspect.signature({"ppo": PPO, "sac": SAC}[algo].__init__).parameters) - {"self", "env"}
+    allowed = set(inspect.signature(algo_class(algo).__init__).parameters) - {"self", "env"}
     bad = sorted(set(overrides) - allowed - ZOO_KEYS)
     if bad:
         raise SweepError(f"{field}: unknown key(s) {bad} for {algo} "

@@ -143,7 +143,7 @@ def test_sweep_file_errors_name_the_field(tmp_path):
         ({**ok, "seeds": [0, 0]}, r"seeds: repeated"),
         ({**ok, "max_failures": -1}, r"max_failures: an integer >= 0"),
         ({**ok, "eval_trials": ["L-1_t9"]}, r"eval_trials: unknown trial"),
-        ({"variants": {"x": {"algo": "a2c"}}}, r"variants.x.algo: one of \['ppo', 'sac'\]"),
+        ({"variants": {"x": {"algo": "a2c"}}}, r"variants.x.algo: one of \['ppo', 'sac', 'tqc', 'crossq'\]"),
         ({"variants": {"x": {"algo": "ppo", "lr": 1}}}, r"variants.x: unknown key\(s\) \['lr'\]"),
         ({"variants": {"x": {"algo": "ppo", "overrides": {"learning_rat": 1e-3}}}},
          r"variants.x.overrides: unknown key\(s\) \['learning_rat'\]"),
