@@ -192,3 +192,146 @@ def test_gravity_disabled_ignores_gravity_vector(n):
     np.testing.assert_allclose(
         got, expected, rtol=RTOL, atol=1e-12 * np.linalg.norm(expected)
     )
+
+
+# -- mixed revolute/prismatic chains ----------------------------------------------------------
+#
+# A soft segment has a length coordinate l as well as its angle. Its mass is modelled here as
+# four particles of m/4 at G ± d·x and G ± w·y of its frame, with d = d0·l/L (axial stretch) and
+# w = w0·sqrt(L/l) (constant volume: it thins), G at (a/L)·l along the axis. Their second
+# moments about G are J_a (l/L)² and J_r L/l with J_a = m d0²/2, J_r = m w0²/2, the model the
+# core documents (docs/model.md §8). One all-soft model per n covers every mix: a rigid segment
+# is a soft one held at l = L, w = 0, i.e. the rows and columns of its length dropped (with
+# J_a = J_r = I/2, its inertia about G is I).
+
+
+@functools.lru_cache(maxsize=None)
+def kane_soft_model(n):
+    """Lambdified (M(q, l, p), forcing(q, l, u, w, tau, force, p)) of the all-soft n-chain.
+
+    Coordinates [q_1..q_n, l_1..l_n], speeds [u_1..u_n, w_1..w_n];
+    ``p`` = [L.., m.., a.., b.., Ja.., Jr.., gx, gy].
+    """
+    from sympy.physics.mechanics import Particle
+
+    q = dynamicsymbols(f"q1:{n + 1}")
+    ln = dynamicsymbols(f"l1:{n + 1}")
+    u = dynamicsymbols(f"u1:{n + 1}")
+    w = dynamicsymbols(f"w1:{n + 1}")
+    L = sp.symbols(f"L1:{n + 1}", positive=True)
+    m = sp.symbols(f"m1:{n + 1}", positive=True)
+    a = sp.symbols(f"a1:{n + 1}")
+    b = sp.symbols(f"b1:{n + 1}")
+    ja = sp.symbols(f"Ja1:{n + 1}", positive=True)
+    jr = sp.symbols(f"Jr1:{n + 1}", positive=True)
+    tau = sp.symbols(f"tau1:{n + 1}")
+    force = sp.symbols(f"F1:{n + 1}")
+    gx, gy = sp.symbols("gx gy")
+
+    N = ReferenceFrame("N")
+    O = Point("O")
+    O.set_vel(N, 0)
+    grav = gx * N.x + gy * N.y
+    def attach(base, name, offset, frame, rate):
+        """Point base + offset with offset's rate of change in ``frame`` given (no chain-wide
+        differentiation: v = v_base + rate + ω × offset)."""
+        point = base.locatenew(name, offset)
+        point.set_vel(N, base.vel(N) + rate + (frame.ang_vel_in(N) ^ offset))
+        return point
+
+    particles, loads, frames = [], [], []
+    parent, joint = N, O
+    for i in range(n):
+        A = parent.orientnew(f"A{i + 1}", "Axis", (q[i], parent.z))
+        A.set_ang_vel(parent, u[i] * parent.z)
+        frames.append(A)
+        G = attach(joint, f"G{i + 1}", (a[i] / L[i]) * ln[i] * A.x + b[i] * A.y, A, (a[i] / L[i]) * w[i] * A.x)
+        d0, r0 = sp.sqrt(2 * ja[i] / m[i]), sp.sqrt(2 * jr[i] / m[i])
+        d, dd = d0 * ln[i] / L[i], d0 * w[i] / L[i]
+        r, dr = r0 * sp.sqrt(L[i] / ln[i]), -r0 * sp.sqrt(L[i]) * w[i] / (2 * ln[i] ** sp.Rational(3, 2))
+        for k, (off, rate) in enumerate([(d * A.x, dd * A.x), (-d * A.x, -dd * A.x),
+                                         (r * A.y, dr * A.y), (-r * A.y, -dr * A.y)]):
+            P = attach(G, f"M{i + 1}_{k}", off, A, rate)
+            particles.append(Particle(f"m{i + 1}_{k}", P, m[i] / 4))
+            loads.append((P, m[i] / 4 * grav))
+        loads.append((A, tau[i] * N.z))
+        if i > 0:
+            loads.append((frames[i - 1], -tau[i] * N.z))
+        distal = attach(joint, f"P{i + 2}", ln[i] * A.x, A, w[i] * A.x)
+        loads.append((distal, force[i] * A.x))
+        if i > 0:
+            loads.append((joint, -force[i] * A.x))
+        joint, parent = distal, A
+
+    kd = [q[i].diff() - u[i] for i in range(n)] + [ln[i].diff() - w[i] for i in range(n)]
+    km = KanesMethod(N, q_ind=[*q, *ln], u_ind=[*u, *w], kd_eqs=kd)
+    km.kanes_equations(particles, loads)
+
+    params = [*L, *m, *a, *b, *ja, *jr, gx, gy]
+    # lambdify takes the dynamic symbols as arguments directly (a .subs of the large
+    # expressions first costs far more than the derivation).
+    M_fn = sp.lambdify([[*q, *ln], params], km.mass_matrix, modules="numpy", cse=True)
+    F_fn = sp.lambdify([[*q, *ln], [*u, *w], [*tau, *force], params], km.forcing, modules="numpy", cse=True)
+    return M_fn, F_fn
+
+
+def random_mixed_case(rng, mix):
+    """Segments for the soft pattern ``mix`` (True = soft), their sympy parameters."""
+    segs, kane = [], {"L": [], "m": [], "a": [], "b": [], "Ja": [], "Jr": []}
+    for i, soft in enumerate(mix):
+        length = rng.uniform(1e-3, 30e-3)
+        mass = rng.uniform(1e-5, 1e-3)
+        seg = {"name": f"seg{i}", "length_m": length, "mass_kg": mass,
+               "com_along_m": rng.uniform(-0.2, 1.2) * length}
+        if soft:
+            radius = rng.uniform(0.05, 0.5) * length
+            seg.update(com_perp_m=0.0, shape={"kind": "cylinder", "radius_m": radius},
+                       axial={"youngs_modulus_pa": 4200.0, "min_length_m": 0.1 * length,
+                              "max_length_m": 3.0 * length})
+            ja, jr = mass * length**2 / 12.0, mass * radius**2 / 4.0
+        else:
+            seg.update(com_perp_m=rng.uniform(-0.3, 0.3) * length,
+                       inertia_kg_m2=10.0 ** rng.uniform(-11, -8))
+            ja = jr = seg["inertia_kg_m2"] / 2.0
+        segs.append(seg)
+        for key, v in zip(["L", "m", "a", "b", "Ja", "Jr"],
+                          [length, mass, seg["com_along_m"], seg["com_perp_m"], ja, jr]):
+            kane[key].append(v)
+    return segs, kane
+
+
+def mixes(n):
+    return [tuple(bool(k >> i & 1) for i in range(n)) for k in range(1, 2**n)]
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_mixed_chain_mass_matrix_and_accelerations_match_kanes_method(n):
+    """Every mix of rigid and soft segments (n = 2..4), with gravity, torques and axial forces."""
+    M_fn, F_fn = kane_soft_model(n)
+    rng = np.random.default_rng(4000 + n)
+    for mix in mixes(n):
+        soft = [i for i in range(n) if mix[i]]
+        keep = list(range(n)) + [n + i for i in soft]  # rows of the plant's coordinates
+        for _ in range(2):
+            segs, kane = random_mixed_case(rng, mix)
+            g = rng.uniform(-10.0, 10.0, size=2)
+            plant = build_plant(segs, g, gravity_on=True)
+            assert plant.n_coordinates == n + len(soft)
+            p = [v for key in ["L", "m", "a", "b", "Ja", "Jr"] for v in kane[key]] + [float(g[0]), float(g[1])]
+            for _ in range(3):
+                q = rng.uniform(-np.pi, np.pi, size=n)
+                lengths = np.array(kane["L"]) * np.where(mix, rng.uniform(0.5, 1.8, size=n), 1.0)
+                u = rng.uniform(-50.0, 50.0, size=n)
+                w = np.where(mix, rng.uniform(-0.5, 0.5, size=n), 0.0)
+                tau = rng.uniform(-1e-5, 1e-5, size=n)
+                force = np.where(mix, rng.uniform(-1e-2, 1e-2, size=n), 0.0)
+                qq, uu = np.concatenate([q, lengths]), np.concatenate([u, w])
+                M = np.asarray(M_fn(qq, p), dtype=float)[np.ix_(keep, keep)]
+                F = np.asarray(F_fn(qq, uu, np.concatenate([tau, force]), p), dtype=float).reshape(2 * n)[keep]
+                got_m = np.asarray(plant.mass_matrix(qq[keep]), dtype=float)
+                np.testing.assert_allclose(got_m, M, rtol=RTOL, atol=1e-12 * np.linalg.norm(M), err_msg=str(mix))
+                expected = np.linalg.solve(M, F)
+                got = np.asarray(plant.rigid_body_accelerations(qq[keep], uu[keep],
+                                                                np.concatenate([tau, force[soft]])), dtype=float)
+                np.testing.assert_allclose(got, expected, rtol=RTOL, atol=1e-12 * np.linalg.norm(expected),
+                                           err_msg=str(mix))

@@ -182,8 +182,23 @@ class Plant:
         return dict(zip(self.muscle_names, self._native.max_isometric_force_n))
 
     @property
+    def n_soft(self) -> int:
+        """Number of soft segments (segments with a length coordinate; 0 for a rigid plant)."""
+        return self._native.n_soft
+
+    @property
+    def soft_segment_names(self) -> list:
+        """Names of the soft segments, in the order of their lengths in the state."""
+        return list(self._native.soft_segment_names)
+
+    @property
+    def n_coordinates(self) -> int:
+        """Generalized coordinates: the n joint angles, then the soft segments' lengths."""
+        return self._native.n_coordinates
+
+    @property
     def state_size(self) -> int:
-        return 2 * self.n_segments + self.n_muscles
+        return 2 * self.n_segments + self.n_muscles + 2 * self.n_soft
 
     def initial_state(self) -> np.ndarray:
         """The preset's initial state ``[q, u, activation]``."""
@@ -191,13 +206,18 @@ class Plant:
 
     # -- dynamics ----------------------------------------------------------------------
     def mass_matrix(self, q: ArrayLike) -> np.ndarray:
-        """The (n, n) mass matrix M(q) of the chain in relative coordinates (kg·m²)."""
-        return np.asarray(self._native.mass_matrix(_vector("q", q, self.n_segments).tolist()))
+        """The mass matrix M(q) of the chain in relative coordinates (kg·m²; kg and kg·m in the rows
+        and columns of soft lengths), (N, N) with N = :attr:`n_coordinates`: ``q`` holds the joint
+        angles, then the soft segments' lengths (m)."""
+        return np.asarray(self._native.mass_matrix(_vector("q", q, self.n_coordinates).tolist()))
 
     def rigid_body_accelerations(self, q: ArrayLike, u: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """u̇ (rad/s²) of the bare chain — no muscles, no limits — under gravity as configured
-        and joint torques ``tau`` (N·m; ``tau[i]`` acts on segment i, its reaction on i-1)."""
-        n = self.n_segments
+        and joint torques ``tau`` (N·m; ``tau[i]`` acts on segment i, its reaction on i-1). For a
+        soft plant all three have :attr:`n_coordinates` entries: after the angles come the soft
+        lengths (m), their rates (m/s) and axial force pairs (N, along the segment between its
+        joints); the result ends with the length accelerations (m/s²)."""
+        n = self.n_coordinates
         return np.asarray(self._native.rigid_body_accelerations(
             _vector("q", q, n).tolist(), _vector("u", u, n).tolist(), _vector("tau", tau, n).tolist()))
 
@@ -325,6 +345,6 @@ class Plant:
             q = _vector("initial_state['q']", state["q"], n)
             u = _vector("initial_state['u']", state["u"], n) if "u" in state else np.zeros(n)
             a = (_vector("initial_state['activation']", state["activation"], m)
-                 if "activation" in state and m else base[2 * n:])
-            return np.concatenate([q, u, a])
-        return _vector("initial_state", state, 2 * n + m)
+                 if "activation" in state and m else base[2 * n:2 * n + m])
+            return np.concatenate([q, u, a, base[2 * n + m:]])
+        return _vector("initial_state", state, self.state_size)

@@ -226,8 +226,26 @@ impl NativePlant {
         self.model.initial_state().into_pyarray(py)
     }
 
+    /// Number of soft segments (axial coordinates).
+    #[getter]
+    fn n_soft(&self) -> usize {
+        self.model.n_soft()
+    }
+
+    /// Number of generalized coordinates (joint angles, then soft lengths).
+    #[getter]
+    fn n_coordinates(&self) -> usize {
+        self.model.n_coordinates()
+    }
+
+    /// Names of the soft segments, in state order.
+    #[getter]
+    fn soft_segment_names(&self) -> Vec<String> {
+        self.model.params.soft_segments().iter().map(|&i| self.model.params.segments[i].name.clone()).collect()
+    }
+
     fn mass_matrix<'py>(&self, py: Python<'py>, q: Vec<f64>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let n = self.model.n_segments();
+        let n = self.model.n_coordinates();
         let m = guarded(py, || {
             check_len("q", &q, n)?;
             let mut s = self.model.scratch();
@@ -243,7 +261,7 @@ impl NativePlant {
         u: Vec<f64>,
         tau: Vec<f64>,
     ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        let n = self.model.n_segments();
+        let n = self.model.n_coordinates();
         let a = guarded(py, || {
             check_len("q", &q, n)?;
             check_len("u", &u, n)?;

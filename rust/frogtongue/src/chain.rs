@@ -109,6 +109,19 @@ pub struct Kinematics {
     pub com_vel_m_s: Vec<Vector2<f64>>,
     /// Effective force m_k (g − a_k^b) on each segment (bias-term workspace).
     pub force_n: Vec<Vector2<f64>>,
+    /// Whether the soft fields below were filled by [`crate::soft::Soft::kinematics`]; for a rigid
+    /// chain they keep their neutral values (stretch 1, rates 0) and are not read.
+    pub soft: bool,
+    /// Current segment lengths (soft kinematics only).
+    pub length_m: Vec<f64>,
+    /// Length rates (0 for rigid segments).
+    pub length_rate_m_s: Vec<f64>,
+    /// Stretch ℓ/L (1 for rigid segments): points fixed in a segment sit at `stretch·x` along it.
+    pub stretch: Vec<f64>,
+    /// Radius factor 1/√stretch of the constant-volume segment.
+    pub thinning: Vec<f64>,
+    /// `Σ_{j<i} v_j e_j`: the velocity the length rates of segments before i give its joint.
+    pub axial_vel_m_s: Vec<Vector2<f64>>,
 }
 
 impl Kinematics {
@@ -122,7 +135,21 @@ impl Kinematics {
             com_m: vec![Vector2::zeros(); n],
             com_vel_m_s: vec![Vector2::zeros(); n],
             force_n: vec![Vector2::zeros(); n],
+            soft: false,
+            length_m: vec![0.0; n],
+            length_rate_m_s: vec![0.0; n],
+            stretch: vec![1.0; n],
+            thinning: vec![1.0; n],
+            axial_vel_m_s: vec![Vector2::zeros(); n + 1],
         }
+    }
+
+    /// The velocity the length rates give a point `p` of segment `seg` (zero for a rigid chain):
+    /// the joints' `Σ_{j<seg} v_j e_j` plus the segment's own affine stretch.
+    #[inline]
+    pub fn axial_point_velocity(&self, seg: usize, p: Vector2<f64>) -> Vector2<f64> {
+        let e = Vector2::new(self.cos[seg], self.sin[seg]);
+        self.axial_vel_m_s[seg] + e * ((p - self.joint_m[seg]).dot(&e) * self.length_rate_m_s[seg] / self.length_m[seg])
     }
 
     /// World position of a point fixed in `body` (0 = ground, i + 1 = segment i).
@@ -133,7 +160,9 @@ impl Kinematics {
         }
         let k = body - 1;
         let (c, s) = (self.cos[k], self.sin[k]);
-        self.joint_m[k] + Vector2::new(c * local_m.x - s * local_m.y, s * local_m.x + c * local_m.y)
+        // stretch is exactly 1 for a rigid segment, so x·1 leaves the rigid chain's bits alone.
+        let x = local_m.x * self.stretch[k];
+        self.joint_m[k] + Vector2::new(c * x - s * local_m.y, s * x + c * local_m.y)
     }
 
     /// `∂P/∂q_r` for a point P fixed in `body`: `perp(P − p_r)` if joint r moves the body.

@@ -36,6 +36,7 @@ pub mod muscle;
 pub mod observables;
 pub mod params;
 pub mod sim;
+pub mod soft;
 pub mod trig;
 pub mod units;
 

@@ -1,8 +1,10 @@
 //! The assembled plant: chain + muscles + limits, and the state derivative.
 //!
 //! State layout (length 2n + m): `[q_0..q_{n−1}, u_0..u_{n−1}, a_0..a_{m−1}]` — relative joint
-//! angles (rad), their rates (rad/s), muscle activations. The model is immutable; every
-//! evaluation writes into a preallocated [`Scratch`].
+//! angles (rad), their rates (rad/s), muscle activations. A plant with ns soft segments
+//! ([`crate::soft`]) appends their lengths and length rates: `[…, ℓ_0..ℓ_{ns−1}, v_0..v_{ns−1}]`
+//! (length 2n + m + 2ns), so a rigid plant's state is exactly as before. The model is immutable;
+//! every evaluation writes into a preallocated [`Scratch`].
 
 use nalgebra::Vector2;
 
@@ -15,6 +17,7 @@ use crate::linalg::{cholesky_solve_in_place, ldlt_factor_n, ldlt_solve_n};
 use crate::mouth::{ContactScratch, Mouth};
 use crate::muscle::{activation_rate, Muscle, MuscleOutput};
 use crate::params::PlantParams;
+use crate::soft::{AxialOutput, Soft};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -26,6 +29,8 @@ pub struct Model {
     pub mouth: Option<Mouth>,
     /// The moving hyoid (None: a fixed hyoglossus origin).
     pub hyoid: Option<Hyoid>,
+    /// The soft segments' axial coordinates and tissue (None: a rigid chain).
+    pub soft: Option<Soft>,
 }
 
 /// Work buffers for one derivative evaluation (allocated once per model size). After
@@ -45,6 +50,10 @@ pub struct Scratch {
     /// The hyoid's offset and velocity at the loaded time (zero without a hyoid).
     pub hyoid_offset_m: Vector2<f64>,
     pub hyoid_velocity_m_s: Vector2<f64>,
+    /// `∂L_M/∂ℓ` per muscle and soft segment (row-major m × ns; empty for a rigid chain).
+    pub dl_dlen: Vec<f64>,
+    /// The soft segments' tissue at the last evaluation (empty for a rigid chain).
+    pub axial: Vec<AxialOutput>,
 }
 
 /// Which force groups act (all on for the plant; the bare chain for verification).
@@ -68,7 +77,8 @@ impl Model {
         let limits = params.limits.iter().map(|l| Limit::from_params(l, &params)).collect();
         let mouth = Mouth::from_params(&params);
         let hyoid = params.hyoid.as_ref().map(|h| Hyoid::from_params(h, &params));
-        Ok(Self { params, chain, muscles, limits, mouth, hyoid })
+        let soft = Soft::from_params(&params);
+        Ok(Self { params, chain, muscles, limits, mouth, hyoid, soft })
     }
 
     pub fn preset(name: &str) -> Result<Self, ParameterError> {
@@ -83,18 +93,29 @@ impl Model {
     pub fn n_muscles(&self) -> usize {
         self.muscles.len()
     }
+    /// Number of soft segments (axial coordinates).
+    #[inline]
+    pub fn n_soft(&self) -> usize {
+        self.soft.as_ref().map_or(0, Soft::len)
+    }
+    /// Number of generalized coordinates: n joint angles and the soft segments' lengths.
+    #[inline]
+    pub fn n_coordinates(&self) -> usize {
+        self.n_segments() + self.n_soft()
+    }
     #[inline]
     pub fn state_len(&self) -> usize {
-        2 * self.n_segments() + self.n_muscles()
+        2 * self.n_segments() + self.n_muscles() + 2 * self.n_soft()
     }
 
     pub fn scratch(&self) -> Scratch {
         let n = self.n_segments();
         let m = self.n_muscles();
+        let (ns, nc) = (self.n_soft(), self.n_coordinates());
         Scratch {
             kin: Kinematics::new(n),
-            mass: vec![0.0; n * n],
-            gen_force: vec![0.0; n],
+            mass: vec![0.0; nc * nc],
+            gen_force: vec![0.0; nc],
             dl_dq: vec![0.0; n * m],
             muscle: vec![MuscleOutput::default(); m],
             limit_torque: vec![0.0; n],
@@ -102,6 +123,8 @@ impl Model {
             contact: self.mouth.as_ref().map(|m| m.scratch(n)).unwrap_or_default(),
             hyoid_offset_m: Vector2::zeros(),
             hyoid_velocity_m_s: Vector2::zeros(),
+            dl_dlen: vec![0.0; m * ns],
+            axial: vec![AxialOutput::default(); ns],
         }
     }
 
@@ -118,6 +141,10 @@ impl Model {
             Some(a) => y.extend_from_slice(a),
             None => y.extend(self.muscles.iter().map(Muscle::a_min)),
         }
+        if let Some(soft) = &self.soft {
+            y.extend(soft.axial.iter().map(|a| a.reference_length_m));
+            y.extend(std::iter::repeat_n(0.0, soft.len()));
+        }
         y
     }
 
@@ -126,7 +153,12 @@ impl Model {
         if y.len() != self.state_len() {
             return Err(InputError::new(
                 argument,
-                format!("expected {} values (q, u, activation), got {}", self.state_len(), y.len()),
+                format!(
+                    "expected {} values (q, u, activation{}), got {}",
+                    self.state_len(),
+                    if self.soft.is_some() { ", soft lengths, length rates" } else { "" },
+                    y.len()
+                ),
             ));
         }
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
@@ -139,6 +171,12 @@ impl Model {
                     argument,
                     format!("activation of {} is {} < a_min = {}", m.name, y[n2 + j], m.a_min()),
                 ));
+            }
+        }
+        let l0 = n2 + self.n_muscles();
+        for (j, len) in y[l0..l0 + self.n_soft()].iter().enumerate() {
+            if *len <= 0.0 {
+                return Err(InputError::new(argument, format!("length of soft segment {j} is {len}; must be > 0")));
             }
         }
         Ok(())
@@ -188,6 +226,12 @@ impl Model {
     /// Everything but the mass-matrix solve: kinematics, forces, and `s.gen_force = Q − h`.
     pub fn forces<I: Inputs + ?Sized>(&self, t: f64, y: &[f64], inputs: &I, s: &mut Scratch, which: Forces) {
         self.load_inputs(t, inputs, s);
+        if let Some(soft) = &self.soft {
+            let n = self.n_segments();
+            let (l0, ns) = (2 * n + self.n_muscles(), soft.len());
+            soft.kinematics(&self.chain, &y[..n], &y[n..2 * n], &y[l0..l0 + ns], &y[l0 + ns..], &mut s.kin);
+            return self.soft_forces_after_kinematics(soft, y, s, which);
+        }
         with_const_n!(self.n_segments(), |n| {
             self.chain.kinematics_n::<true>(n, &y[..n], &y[n..2 * n], &mut s.kin);
             self.forces_after_kinematics_n(n, y, s, which)
@@ -231,6 +275,9 @@ impl Model {
     /// [`Model::derivative`] for the inputs loaded into `s` by [`Model::load_inputs`] (or left
     /// there by the last evaluation).
     pub fn derivative_loaded(&self, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
+        if let Some(soft) = &self.soft {
+            return self.soft_derivative(soft, y, s, dy);
+        }
         with_const_n!(self.n_segments(), |n| self.derivative_n(n, y, s, dy))
     }
 
@@ -256,9 +303,129 @@ impl Model {
         }
     }
 
-    /// u̇ of the bare chain (no muscles, no limits) under gravity as configured and the joint
-    /// torques `tau` (τ_i acts on segment i, its reaction on segment i−1).
+    /// The forces of a plant with soft segments, for the soft kinematics already in `s.kin`.
+    fn soft_forces_after_kinematics(&self, soft: &Soft, y: &[f64], s: &mut Scratch, which: Forces) {
+        let (n, m, ns) = (self.n_segments(), self.n_muscles(), soft.len());
+        let (q, u, act) = (&y[..n], &y[n..2 * n], &y[2 * n..2 * n + m]);
+        let (len, rate) = (&y[2 * n + m..2 * n + m + ns], &y[2 * n + m + ns..]);
+        let nc = n + ns;
+        s.gen_force[..nc].fill(0.0);
+        s.gen_force[0] += s.jaw_torque_n_m;
+        s.limit_torque[..n].fill(0.0);
+        if which.limits {
+            for l in &self.limits {
+                let tau = l.torque_n_m(q[l.joint], u[l.joint]);
+                s.limit_torque[l.joint] += tau;
+                s.gen_force[l.joint] += tau;
+            }
+        }
+        for (j, ax) in soft.axial.iter().enumerate() {
+            let out = ax.forces(len[j], rate[j]);
+            s.axial[j] = out;
+            s.gen_force[n + j] -= out.tissue_force_n;
+            if which.limits {
+                s.gen_force[n + j] += out.stop_force_n;
+            }
+        }
+        if which.muscles {
+            let hyoid_muscle = self.hyoid.as_ref().map(|h| h.muscle);
+            for (j, mus) in self.muscles.iter().enumerate() {
+                let g = &mut s.dl_dq[j * n..(j + 1) * n];
+                let gl = &mut s.dl_dlen[j * ns..(j + 1) * ns];
+                let shift = if hyoid_muscle == Some(j) { s.hyoid_offset_m } else { Vector2::zeros() };
+                let mut dir = Vector2::zeros();
+                let length = mus.path_shifted_n(n, &s.kin, shift, g, &mut dir);
+                mus.length_gradient(&s.kin, soft, shift, gl);
+                let mut velocity: f64 = g.iter().zip(u).map(|(a, b)| a * b).sum::<f64>()
+                    + gl.iter().zip(rate).map(|(a, b)| a * b).sum::<f64>();
+                if hyoid_muscle == Some(j) {
+                    velocity -= dir.dot(&s.hyoid_velocity_m_s);
+                }
+                let mut out = mus.force(act[j], length, velocity);
+                out.excitation = s.muscle[j].excitation;
+                for (qr, gr) in s.gen_force[..n].iter_mut().zip(g.iter()) {
+                    *qr -= out.force_n * gr;
+                }
+                for (qr, gr) in s.gen_force[n..nc].iter_mut().zip(gl.iter()) {
+                    *qr -= out.force_n * gr;
+                }
+                s.muscle[j] = out;
+            }
+        }
+        if which.contacts {
+            if let Some(mouth) = &self.mouth {
+                mouth.apply(&s.kin, u, &mut s.contact, &mut s.gen_force[..n]);
+                soft.add_contact_forces(&s.kin, &s.contact, &mut s.gen_force[n..nc]);
+            }
+        }
+        soft.add_bias_and_gravity(&self.chain, &mut s.kin, &mut s.gen_force[..nc]);
+    }
+
+    /// dy/dt of a plant with soft segments (the loaded inputs).
+    fn soft_derivative(&self, soft: &Soft, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
+        let (n, m, ns) = (self.n_segments(), self.n_muscles(), soft.len());
+        let (l0, nc) = (2 * n + m, n + ns);
+        soft.kinematics(&self.chain, &y[..n], &y[n..2 * n], &y[l0..l0 + ns], &y[l0 + ns..], &mut s.kin);
+        soft.mass_matrix(&self.chain, &s.kin, &mut s.mass);
+        let ok = ldlt_factor_n(&mut s.mass, nc);
+        self.soft_forces_after_kinematics(soft, y, s, Forces::ALL);
+        dy[..n].copy_from_slice(&y[n..2 * n]);
+        dy[l0..l0 + ns].copy_from_slice(&y[l0 + ns..l0 + 2 * ns]);
+        if ok {
+            ldlt_solve_n(&s.mass, &mut s.gen_force, nc);
+            dy[n..2 * n].copy_from_slice(&s.gen_force[..n]);
+            dy[l0 + ns..l0 + 2 * ns].copy_from_slice(&s.gen_force[n..nc]);
+        } else {
+            dy[n..2 * n].iter_mut().for_each(|v| *v = f64::NAN);
+            dy[l0 + ns..l0 + 2 * ns].iter_mut().for_each(|v| *v = f64::NAN);
+        }
+        for (j, mus) in self.muscles.iter().enumerate() {
+            dy[2 * n + j] = activation_rate(&mus.activation, s.muscle[j].excitation, y[2 * n + j]);
+        }
+    }
+
+    /// Kinematics for generalized coordinates `q` and speeds `u` of length
+    /// [`Model::n_coordinates`] (angles, then soft lengths), into `s.kin`.
+    pub fn coordinate_kinematics(&self, q: &[f64], u: &[f64], s: &mut Scratch) {
+        let n = self.n_segments();
+        match &self.soft {
+            Some(soft) => soft.kinematics(&self.chain, &q[..n], &u[..n], &q[n..], &u[n..], &mut s.kin),
+            None => self.chain.kinematics(q, u, &mut s.kin),
+        }
+    }
+
+    /// Kinetic energy of the chain for the kinematics in `s.kin` (soft deformation included).
+    pub fn kinetic_energy_j(&self, s: &Scratch) -> f64 {
+        match &self.soft {
+            Some(soft) => soft.kinetic_energy_j(&self.chain, &s.kin),
+            None => self.chain.kinetic_energy_j(&s.kin),
+        }
+    }
+
+    /// Angular momentum about the jaw joint for the kinematics in `s.kin`.
+    pub fn angular_momentum_about_jaw_joint(&self, s: &Scratch) -> f64 {
+        match &self.soft {
+            Some(soft) => soft.angular_momentum_about_jaw_joint(&self.chain, &s.kin),
+            None => self.chain.angular_momentum_about_jaw_joint(&s.kin),
+        }
+    }
+
+    /// u̇ of the bare chain (no muscles, no limits, no tissue) under gravity as configured and
+    /// the generalized forces `tau` (τ_i acts on segment i, its reaction on segment i−1; for a
+    /// soft segment's length, a force pair along the segment between its two joints). `q`, `u`
+    /// and `tau` have [`Model::n_coordinates`] entries: joint angles, then soft lengths.
     pub fn rigid_body_accelerations(&self, q: &[f64], u: &[f64], tau: &[f64], s: &mut Scratch) -> Vec<f64> {
+        if let Some(soft) = &self.soft {
+            let nc = self.n_coordinates();
+            self.coordinate_kinematics(q, u, s);
+            let mut rhs = tau.to_vec();
+            soft.add_bias_and_gravity(&self.chain, &mut s.kin, &mut rhs);
+            soft.mass_matrix(&self.chain, &s.kin, &mut s.mass);
+            if !cholesky_solve_in_place(&mut s.mass, &mut rhs, nc) {
+                rhs.iter_mut().for_each(|v| *v = f64::NAN);
+            }
+            return rhs;
+        }
         let n = self.n_segments();
         self.chain.kinematics(q, u, &mut s.kin);
         let mut rhs = tau.to_vec();
@@ -272,6 +439,12 @@ impl Model {
 
     /// The mass matrix at `q` (row-major).
     pub fn mass_matrix(&self, q: &[f64], s: &mut Scratch) -> Vec<f64> {
+        if let Some(soft) = &self.soft {
+            let nc = self.n_coordinates();
+            self.coordinate_kinematics(q, &vec![0.0; nc], s);
+            soft.mass_matrix(&self.chain, &s.kin, &mut s.mass);
+            return s.mass.clone();
+        }
         let n = self.n_segments();
         self.chain.kinematics(q, &vec![0.0; n], &mut s.kin);
         self.chain.mass_matrix(&s.kin, &mut s.mass);

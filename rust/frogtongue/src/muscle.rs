@@ -10,6 +10,7 @@ use nalgebra::Vector2;
 use crate::chain::{cross, Kinematics};
 use crate::linalg::F2;
 use crate::params::{Activation, ForceLength, ForceVelocity, MuscleParams, Passive, PlantParams, Side};
+use crate::soft::Soft;
 
 /// Adds `share · ∂|b − a|/∂q` to `dl_dq` for the span a→b (bodies and places) of length `len`
 /// and unit vector `e` (nothing for a degenerate span). `∂|b − a|/∂q_r = e·(perp(b − p_r)[r <
@@ -396,6 +397,60 @@ impl Muscle {
             length += head.share * head_len;
         }
         length
+    }
+
+    /// `∂L_M/∂ℓ_j` for the length coordinates of the soft segments (written into `dl_dlen`, one
+    /// per soft segment), for the soft kinematics in `k` and the origin displaced by `shift`.
+    /// The route (which conditional via points are in the path) is decided as in the length.
+    pub fn length_gradient(&self, k: &Kinematics, soft: &Soft, shift: Vector2<f64>, dl_dlen: &mut [f64]) {
+        dl_dlen.fill(0.0);
+        fn place<'a>(k: &Kinematics, p: &'a PathPoint) -> (&'a PathPoint, Vector2<f64>) {
+            (p, k.point(p.body, p.local_m))
+        }
+        let origin = (&self.origin, k.point(self.origin.body, self.origin.local_m) + shift);
+        for head in &self.heads {
+            let ins = place(k, &head.insertion);
+            let mut prev = origin;
+            for (j, via) in self.via.iter().enumerate() {
+                let here = place(k, via);
+                if let Some(side) = via.wrap {
+                    let next = self.via.get(j + 1).map_or(ins.1, |v| k.point(v.body, v.local_m));
+                    let c = cross(next - prev.1, here.1 - prev.1);
+                    let on_side = match side {
+                        Side::Left => c > 0.0,
+                        Side::Right => c < 0.0,
+                    };
+                    if !on_side {
+                        continue;
+                    }
+                }
+                Self::add_span_length_gradient(k, soft, prev, here, head.share, dl_dlen);
+                prev = here;
+            }
+            Self::add_span_length_gradient(k, soft, prev, ins, head.share, dl_dlen);
+        }
+    }
+
+    #[inline]
+    fn add_span_length_gradient(
+        k: &Kinematics,
+        soft: &Soft,
+        a: (&PathPoint, Vector2<f64>),
+        b: (&PathPoint, Vector2<f64>),
+        share: f64,
+        dl_dlen: &mut [f64],
+    ) {
+        let d = b.1 - a.1;
+        let len = d.norm();
+        if len <= 1e-12 {
+            return;
+        }
+        let e = d * (1.0 / len);
+        for (j, g) in dl_dlen.iter_mut().enumerate() {
+            let db = soft.point_length_partial(k, b.0.body, b.0.local_m.x, j);
+            let da = soft.point_length_partial(k, a.0.body, a.0.local_m.x, j);
+            *g += share * e.dot(&(db - da));
+        }
     }
 
     /// Share-weighted length with every via point ignored (tests: tells whether a path wraps).

@@ -92,6 +92,59 @@ pub struct SegmentParams {
     /// none otherwise; a segment without a radius takes part in no contact).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub capsule_radius_m: Option<f64>,
+    /// A length coordinate (a prismatic joint in series with the revolute one) and the tissue
+    /// that resists it. None: the segment is rigid, as in the 2001 model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial: Option<AxialParams>,
+}
+
+/// A soft segment's axial degree of freedom and its tissue (docs/model.md §8). The segment is a
+/// muscular hydrostat: mass and volume stay constant as it changes length, so with stretch
+/// `λ = ℓ/length_m` it thins to radius `r/√λ`; its centre of mass, muscle attachments and the
+/// axial second moment of its mass follow `λ`. `length_m` and the cylinder radius of `shape`
+/// describe the segment at the reference length (where the rest of the file's geometry holds).
+///
+/// The tissue is a Kelvin–Voigt element in engineering strain about `rest_length_m`, with the
+/// cross-section at rest `A = π r² · length_m / rest_length_m`:
+/// `F = E·A·(ℓ − ℓ_rest)/ℓ_rest + η·A·ℓ̇/ℓ_rest` (tension positive); the length limits are
+/// unilateral stops (spring–damper, damping ramped in over `stop_damping_ramp_m`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxialParams {
+    /// Young's modulus of the tissue (leopard frog tongue ≈ 4.2 kPa, Kier & Smith via
+    /// notes/anatomy.md).
+    pub youngs_modulus_pa: f64,
+    /// Viscosity of the Kelvin–Voigt dashpot (stress per strain rate).
+    #[serde(default)]
+    pub viscosity_pa_s: f64,
+    /// Length at which the tissue carries no force (default: `length_m`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rest_length_m: Option<f64>,
+    /// Hard limits of the segment length (unilateral stops), 0 < min < max.
+    pub min_length_m: f64,
+    pub max_length_m: f64,
+    #[serde(default = "default_stop_stiffness")]
+    pub stop_stiffness_n_per_m: f64,
+    #[serde(default = "default_stop_damping")]
+    pub stop_damping_n_s_per_m: f64,
+    #[serde(default = "default_stop_ramp")]
+    pub stop_damping_ramp_m: f64,
+}
+
+fn default_stop_stiffness() -> f64 {
+    200.0
+}
+fn default_stop_damping() -> f64 {
+    0.05
+}
+fn default_stop_ramp() -> f64 {
+    1e-5
+}
+
+impl AxialParams {
+    pub fn rest_length(&self, seg: &SegmentParams) -> f64 {
+        self.rest_length_m.unwrap_or(seg.length_m)
+    }
 }
 
 /// Shapes whose moment of inertia about the centre of mass is computed from mass and length.
@@ -722,6 +775,9 @@ impl PlantParams {
                 (None, Some(Shape::Cylinder { radius_m })) => positive(&f("shape.radius_m"), radius_m)?,
                 (None, Some(_)) => {}
             }
+            if let Some(ax) = &s.axial {
+                self.validate_axial(i, s, ax)?;
+            }
         }
         let mut muscle_names: Vec<&str> = Vec::new();
         for (i, m) in self.muscles.iter().enumerate() {
@@ -966,6 +1022,77 @@ impl PlantParams {
             (None, true) => {}
         }
         Ok(())
+    }
+
+    fn validate_axial(&self, i: usize, s: &SegmentParams, ax: &AxialParams) -> Result<(), ParameterError> {
+        let f = |x: &str| format!("segment[{i}].axial.{x}");
+        if !matches!(s.shape, Some(Shape::Cylinder { .. })) || s.inertia_kg_m2.is_some() {
+            return Err(ParameterError::invalid(
+                format!("segment[{i}].shape"),
+                "a soft segment needs shape = { kind = \"cylinder\", radius_m = ... } (its cross-section and inertia)",
+            ));
+        }
+        if s.com_perp_m != 0.0 {
+            return Err(ParameterError::out_of_range(
+                format!("segment[{i}].com_perp_m"),
+                s.com_perp_m,
+                "0 for a soft segment",
+            ));
+        }
+        positive(&f("youngs_modulus_pa"), ax.youngs_modulus_pa)?;
+        in_range(&f("viscosity_pa_s"), ax.viscosity_pa_s, 0.0, f64::INFINITY, ">= 0 and finite", false)?;
+        positive(&f("min_length_m"), ax.min_length_m)?;
+        finite(&f("max_length_m"), ax.max_length_m)?;
+        if ax.max_length_m <= ax.min_length_m {
+            return Err(ParameterError::out_of_range(
+                f("max_length_m"),
+                ax.max_length_m,
+                format!("> min_length_m = {}", ax.min_length_m),
+            ));
+        }
+        let (lo, hi) = (ax.min_length_m, ax.max_length_m);
+        if let Some(r) = ax.rest_length_m {
+            in_range(
+                &f("rest_length_m"),
+                r,
+                lo,
+                hi,
+                &format!("in [min_length_m, max_length_m] = [{lo}, {hi}]"),
+                false,
+            )?;
+        }
+        in_range(
+            &format!("segment[{i}].length_m"),
+            s.length_m,
+            lo,
+            hi,
+            &format!("in [axial.min_length_m, axial.max_length_m] = [{lo}, {hi}] for a soft segment"),
+            false,
+        )?;
+        positive(&f("stop_stiffness_n_per_m"), ax.stop_stiffness_n_per_m)?;
+        in_range(
+            &f("stop_damping_n_s_per_m"),
+            ax.stop_damping_n_s_per_m,
+            0.0,
+            f64::INFINITY,
+            ">= 0 and finite",
+            false,
+        )?;
+        positive(&f("stop_damping_ramp_m"), ax.stop_damping_ramp_m)?;
+        for (b, bone) in self.bones.iter().enumerate() {
+            if self.body_index(&bone.body).is_some_and(|k| k > i) {
+                return Err(ParameterError::invalid(
+                    format!("bone[{b}].body"),
+                    format!("bones ride on rigid bodies proximal to every soft segment (segment {i} is soft)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Indices of the segments with an axial coordinate, in order.
+    pub fn soft_segments(&self) -> Vec<usize> {
+        self.segments.iter().enumerate().filter(|(_, s)| s.axial.is_some()).map(|(i, _)| i).collect()
     }
 
     fn validate_hyoid(&self) -> Result<(), ParameterError> {
