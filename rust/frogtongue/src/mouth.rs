@@ -297,7 +297,10 @@ impl Mouth {
             };
             let to_world = |v: Vector2<f64>| Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y);
             for &(seg, proximal) in &bone.pairs {
-                let r = self.radius_m[seg].expect("paired capsules have a radius");
+                let mut r = self.radius_m[seg].expect("paired capsules have a radius");
+                if k.soft {
+                    r *= k.thinning[seg]; // a soft segment thins as it stretches (constant volume)
+                }
                 let a = to_local(k.joint_m[seg]);
                 let b = to_local(k.joint_m[seg + 1]);
                 // Broad phase: the capsule's box against the bone's.
@@ -340,7 +343,12 @@ impl Mouth {
                     let (j0, j1) = (bone.body, seg + 1);
                     let w = cs.sum_u[j1] - cs.sum_u[j0];
                     let m = cs.sum_up[j1] - cs.sum_up[j0];
-                    let v_rel = perp(cw * w - m);
+                    let mut v_rel = perp(cw * w - m);
+                    if k.soft {
+                        // Length rates move the capsule's material point too (the bone rides on
+                        // a rigid body proximal to every soft segment: validated).
+                        v_rel += k.axial_point_velocity(seg, cw);
+                    }
                     let fnorm = self.law.normal_force_n(depth, -nw.dot(&v_rel));
                     let tw = perp(nw);
                     let vt = tw.dot(&v_rel);
@@ -424,7 +432,7 @@ impl Mouth {
                 (k.joint_m[bone.body - 1], k.cos[bone.body - 1], k.sin[bone.body - 1])
             };
             for &(seg, _) in &bone.pairs {
-                let r = self.radius_m[seg].expect("radius");
+                let r = self.radius_m[seg].expect("radius") * if k.soft { k.thinning[seg] } else { 1.0 };
                 let (a, b) = (k.joint_m[seg], k.joint_m[seg + 1]);
                 let steps = (((b - a).norm() / step_m).ceil() as usize).max(1);
                 for j in 0..=steps {
