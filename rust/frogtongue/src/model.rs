@@ -355,7 +355,7 @@ impl Model {
         if which.contacts {
             if let Some(mouth) = &self.mouth {
                 mouth.apply(&s.kin, u, &mut s.contact, &mut s.gen_force[..n]);
-                soft.add_contact_forces(&s.kin, &s.contact, &mut s.gen_force[n..nc]);
+                soft.add_contact_forces(&s.kin, mouth, &s.contact, &mut s.gen_force[n..nc]);
             }
         }
         soft.add_bias_and_gravity(&self.chain, &mut s.kin, &mut s.gen_force[..nc]);

@@ -661,6 +661,19 @@ impl PlantParams {
             if let Some(Shape::Cylinder { radius_m }) = s.shape.as_mut() {
                 *radius_m *= r;
             }
+            // Soft tissue: the same modulus (stress), lengths ∝ r, stop springs ∝ r (force ∝ r²
+            // over length ∝ r); dampers keep force ∝ r² at the scaled speeds (∝ r, or ∝ 1 when
+            // time scales by r too).
+            if let Some(ax) = s.axial.as_mut() {
+                let t = if dynamic { r } else { 1.0 };
+                ax.rest_length_m = ax.rest_length_m.map(|l| l * r);
+                ax.min_length_m *= r;
+                ax.max_length_m *= r;
+                ax.viscosity_pa_s *= t;
+                ax.stop_stiffness_n_per_m *= r;
+                ax.stop_damping_n_s_per_m *= r * t;
+                ax.stop_damping_ramp_m *= r;
+            }
         }
         for m in &mut p.muscles {
             m.pcsa_m2 *= r2;

@@ -115,6 +115,10 @@ pub fn check_state(model: &Model, t: f64, y: &[f64], max_speed_rad_s: f64) -> Re
     if let Some(i) = y[n..2 * n].iter().position(|v| v.abs() > max_speed_rad_s) {
         return Err(diverged(format!("joint {i} rate {} rad/s exceeds {max_speed_rad_s} rad/s", y[n + i])));
     }
+    let l0 = 2 * n + model.n_muscles();
+    if let Some(j) = y[l0..l0 + model.n_soft()].iter().position(|l| *l <= 0.0) {
+        return Err(diverged(format!("soft segment {j} length {} m is not positive", y[l0 + j])));
+    }
     Ok(())
 }
 

@@ -357,18 +357,34 @@ impl Soft {
 
     /// Adds the length-coordinate generalized forces of the contacts recorded in `cs` (forces
     /// on the tongue's capsules; the bones ride on rigid bodies proximal to every soft segment,
-    /// so only the capsule's side of each pair moves with a length).
-    pub fn add_contact_forces(&self, k: &Kinematics, cs: &crate::mouth::ContactScratch, q_len: &mut [f64]) {
+    /// so only the capsule's side of each pair moves with a length). Besides moving the capsule
+    /// axis, a length thins the capsule (`r = r₀/√λ`, `∂r/∂ℓ = −r/(2ℓ)`), so a squeezed segment
+    /// is also pushed to lengthen by `F_n·r/(2ℓ)`: the hydrostat's response to compression.
+    pub fn add_contact_forces(
+        &self,
+        k: &Kinematics,
+        mouth: &crate::mouth::Mouth,
+        cs: &crate::mouth::ContactScratch,
+        q_len: &mut [f64],
+    ) {
         for p in &cs.points {
             let f = p.normal * p.normal_force_n + perp(p.normal) * p.friction_force_n;
             let seg = p.segment;
+            if let (Some(j), Some(r0)) = (self.index[seg], mouth.radius_m[seg]) {
+                q_len[j] += p.normal_force_n * r0 * k.thinning[seg] / (2.0 * k.length_m[seg]);
+            }
             for (j, ax) in self.axial.iter().enumerate() {
                 let s = ax.segment;
                 if s < seg {
                     q_len[j] += f.dot(&Vector2::new(k.cos[s], k.sin[s]));
                 } else if s == seg {
                     let e = Vector2::new(k.cos[s], k.sin[s]);
-                    q_len[j] += f.dot(&e) * ((p.point_m - k.joint_m[s]).dot(&e) / k.length_m[s]);
+                    // The capsule's material point under the contact: on its axis, r − δ from
+                    // the bone's contact point along the normal (an endpoint for an
+                    // endpoint–edge feature, the closest axis point for a corner).
+                    let r = mouth.radius_m[seg].unwrap_or(0.0) * k.thinning[seg];
+                    let axis = p.point_m + p.normal * (r - p.depth_m);
+                    q_len[j] += f.dot(&e) * ((axis - k.joint_m[s]).dot(&e) / k.length_m[s]);
                 }
             }
         }
@@ -490,6 +506,135 @@ mod tests {
         let (e1, h1) = energy(&model, &y, &mut s);
         assert!(((h1 - h0) / h0).abs() < 1e-9, "{h0} -> {h1}");
         assert!(e1 < e0, "damping must dissipate: {e0} -> {e1}");
+    }
+
+    /// The litoria plant (mouth, muscles, hyoid) with its tongue segments soft.
+    fn soft_litoria(youngs_modulus_pa: f64) -> PlantParams {
+        let mut p = PlantParams::preset("litoria-caerulea").unwrap();
+        for s in p.segments.iter_mut().skip(1) {
+            s.axial = Some(AxialParams {
+                youngs_modulus_pa,
+                viscosity_pa_s: 5.0,
+                rest_length_m: None,
+                min_length_m: 0.5 * s.length_m,
+                max_length_m: 2.0 * s.length_m,
+                stop_stiffness_n_per_m: 200.0,
+                stop_damping_n_s_per_m: 0.05,
+                stop_damping_ramp_m: 1e-5,
+            });
+        }
+        p
+    }
+
+    #[test]
+    fn muscle_length_gradient_matches_finite_differences() {
+        let model = Model::new(soft_litoria(4200.0)).unwrap();
+        let soft = model.soft.as_ref().unwrap();
+        let mut s = model.scratch();
+        let shift = Vector2::new(0.002, -0.001);
+        // Mouth shut and tongue folded (GG straight, HG not wrapped); everted (HG over the jaw tip).
+        for q in [[0.0, 3.0, 0.1, -0.1], [-0.9, -0.8, 0.3, 0.2]] {
+            let lens = [0.0045, 0.0042, 0.0061];
+            let len_at = |lens: &[f64], s: &mut crate::model::Scratch, mus: &crate::muscle::Muscle| {
+                let qq: Vec<f64> = q.iter().chain(lens).copied().collect();
+                model.coordinate_kinematics(&qq, &[0.0; 7], s);
+                let mut g = [0.0; 4];
+                let mut dir = Vector2::zeros();
+                mus.path_shifted_n(4, &s.kin, shift, &mut g, &mut dir)
+            };
+            for mus in &model.muscles {
+                len_at(&lens, &mut s, mus);
+                let mut gl = [0.0; 3];
+                mus.length_gradient(&s.kin, soft, shift, &mut gl);
+                for j in 0..3 {
+                    let h = 1e-8;
+                    let (mut lp, mut lm) = (lens, lens);
+                    lp[j] += h;
+                    lm[j] -= h;
+                    let fd = (len_at(&lp, &mut s, mus) - len_at(&lm, &mut s, mus)) / (2.0 * h);
+                    assert!((fd - gl[j]).abs() < 1e-6, "{} q={q:?} j={j}: {fd} vs {}", mus.name, gl[j]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn contact_length_force_is_minus_the_gradient_of_its_energy() {
+        let mut p = soft_litoria(4200.0);
+        p.muscles.clear();
+        p.strike.excitations.clear();
+        p.hyoid = None;
+        let c = p.contact.as_mut().unwrap();
+        c.damping_s_per_m = 0.0;
+        c.friction_coefficient = 0.0;
+        let model = Model::new(p).unwrap();
+        let soft = model.soft.as_ref().unwrap();
+        let mouth = model.mouth.as_ref().unwrap();
+        let mut s = model.scratch();
+        let pi = std::f64::consts::PI;
+        let energy_and_force = |q: &[f64], s: &mut crate::model::Scratch| {
+            model.coordinate_kinematics(q, &[0.0; 7], s);
+            let mut g = vec![0.0; 4];
+            mouth.apply(&s.kin, &[0.0; 4], &mut s.contact, &mut g);
+            let mut gl = vec![0.0; 3];
+            soft.add_contact_forces(&s.kin, mouth, &s.contact, &mut gl);
+            (mouth.elastic_energy_j(&s.contact), gl, s.contact.points.len())
+        };
+        let mut tested = 0;
+        // Pressed into the floor; raised into the palate (both with stretched segments).
+        for q in [[-0.5, pi, 0.02, -0.01, 0.0046, 0.0055, 0.006], [0.0, 3.0, -0.25, 0.0, 0.0044, 0.0047, 0.0058]] {
+            let (_, gl, count) = energy_and_force(&q, &mut s);
+            if count == 0 {
+                continue;
+            }
+            tested += 1;
+            let scale = gl.iter().map(|v| v.abs()).fold(1e-9, f64::max);
+            for j in 0..3 {
+                let h = 1e-9;
+                let (mut qp, mut qm) = (q, q);
+                qp[4 + j] += h;
+                qm[4 + j] -= h;
+                let fd = -(energy_and_force(&qp, &mut s).0 - energy_and_force(&qm, &mut s).0) / (2.0 * h);
+                assert!((fd - gl[j]).abs() < 1e-4 * scale, "q={q:?} j={j}: {fd} vs {}", gl[j]);
+            }
+        }
+        assert_eq!(tested, 2);
+    }
+
+    #[test]
+    fn a_soft_plant_too_stiff_for_the_step_diverges() {
+        use crate::sim::{simulate, SimOptions};
+        // 1 GPa tongue tissue: an axial period far below the 0.1 ms RK4 step.
+        let model = Model::new(soft_litoria(1e9)).unwrap();
+        let mut inputs = crate::actuation::OpenLoop::default_strike(&model.params);
+        let opts = SimOptions::new(model.params.strike.start_time_s, 0.05);
+        match simulate(&model, &mut inputs, &model.initial_state(), &opts) {
+            Err(crate::error::SimulationError::Diverged { .. }) => {}
+            other => panic!("expected divergence, got {:?}", other.map(|t| t.time_s.len())),
+        }
+    }
+
+    #[test]
+    fn bad_axial_parameters_name_the_field_and_the_bound() {
+        let check = |edit: &dyn Fn(&mut AxialParams), field: &str, bound: &str| {
+            let mut p = soft_litoria(4200.0);
+            edit(p.segments[2].axial.as_mut().unwrap());
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.field(), field, "{e}");
+            assert!(e.to_string().contains(bound), "{e}");
+        };
+        check(&|a| a.youngs_modulus_pa = 0.0, "segment[2].axial.youngs_modulus_pa", "> 0");
+        check(&|a| a.youngs_modulus_pa = -4200.0, "segment[2].axial.youngs_modulus_pa", "> 0");
+        check(&|a| a.rest_length_m = Some(0.02), "segment[2].axial.rest_length_m", "in [min_length_m, max_length_m]");
+        check(&|a| a.rest_length_m = Some(0.001), "segment[2].axial.rest_length_m", "in [min_length_m, max_length_m]");
+        check(&|a| a.min_length_m = -0.001, "segment[2].axial.min_length_m", "> 0");
+        check(&|a| a.min_length_m = 0.0, "segment[2].axial.min_length_m", "> 0");
+        check(&|a| a.max_length_m = 0.001, "segment[2].axial.max_length_m", "> min_length_m");
+        check(&|a| a.viscosity_pa_s = -1.0, "segment[2].axial.viscosity_pa_s", ">= 0");
+        let mut p = soft_litoria(4200.0);
+        p.segments[2].shape = None;
+        p.segments[2].inertia_kg_m2 = Some(1e-10);
+        assert_eq!(p.validate().unwrap_err().field(), "segment[2].shape");
     }
 
     #[test]
