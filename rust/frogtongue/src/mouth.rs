@@ -347,9 +347,15 @@ impl Mouth {
                     if k.soft {
                         // Length rates move the capsule's material point too (the bone rides on
                         // a rigid body proximal to every soft segment: validated).
-                        v_rel += k.axial_point_velocity(seg, cw);
+                        // The capsule's material point is on its axis, r − δ from c along n.
+                        v_rel += k.axial_point_velocity(seg, cw + nw * (r - depth));
                     }
-                    let fnorm = self.law.normal_force_n(depth, -nw.dot(&v_rel));
+                    let mut depth_rate = -nw.dot(&v_rel);
+                    if k.soft {
+                        // The thinning radius r/√λ changes the depth at ṙ = −r·v/(2ℓ).
+                        depth_rate -= r * k.length_rate_m_s[seg] / (2.0 * k.length_m[seg]);
+                    }
+                    let fnorm = self.law.normal_force_n(depth, depth_rate);
                     let tw = perp(nw);
                     let vt = tw.dot(&v_rel);
                     let vs = self.law.friction_velocity_m_s;
