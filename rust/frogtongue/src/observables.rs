@@ -61,6 +61,13 @@ pub struct Trajectory {
     pub contact_energy_j: Vec<f64>,
     /// The hyoid's offset of the hyoglossus origin (m), [N, 2] (zero without a hyoid).
     pub hyoid_offset_m: Vec<f64>,
+    /// Number of soft segments (0 for a rigid chain: the three series below are then empty and
+    /// not among the columns).
+    pub n_soft: usize,
+    /// Soft segment lengths (m), their rates (m/s) and tissue tension (N), [N, ns].
+    pub soft_length_m: Vec<f64>,
+    pub soft_length_rate_m_s: Vec<f64>,
+    pub soft_tissue_force_n: Vec<f64>,
 }
 
 impl Trajectory {
@@ -103,6 +110,10 @@ impl Trajectory {
             contact_generalized_force_n_m: v(n),
             contact_energy_j: v(1),
             hyoid_offset_m: v(2),
+            n_soft: model.n_soft(),
+            soft_length_m: v(model.n_soft()),
+            soft_length_rate_m_s: v(model.n_soft()),
+            soft_tissue_force_n: v(model.n_soft()),
         }
     }
 
@@ -152,10 +163,10 @@ impl Trajectory {
         }
         self.jaw_torque_n_m.push(s.jaw_torque_n_m);
         self.limit_torque_n_m.extend_from_slice(&s.limit_torque);
-        self.kinetic_energy_j.push(model.chain.kinetic_energy_j(k));
+        self.kinetic_energy_j.push(model.kinetic_energy_j(s));
         self.potential_energy_j.push(model.chain.potential_energy_j(k));
         self.limit_energy_j.push(model.limits.iter().map(|l| l.elastic_energy_j(y[l.joint])).sum());
-        self.angular_momentum_jaw_joint_kg_m2_s.push(model.chain.angular_momentum_about_jaw_joint(k));
+        self.angular_momentum_jaw_joint_kg_m2_s.push(model.angular_momentum_about_jaw_joint(s));
         self.angular_momentum_tongue_symphysis_kg_m2_s.push(model.chain.angular_momentum_tongue_about_symphysis(k));
         match &model.mouth {
             Some(mouth) => {
@@ -170,12 +181,17 @@ impl Trajectory {
             }
         }
         self.hyoid_offset_m.extend_from_slice(&[s.hyoid_offset_m.x, s.hyoid_offset_m.y]);
+        for a in &s.axial {
+            self.soft_length_m.push(a.length_m);
+            self.soft_length_rate_m_s.push(a.rate_m_s);
+            self.soft_tissue_force_n.push(a.tissue_force_n);
+        }
     }
 
     /// Every series with its name and per-sample shape (empty for scalars).
     pub fn columns(&self) -> Vec<(&'static str, Vec<usize>, &[f64])> {
         let (n, m) = (self.n_segments, self.n_muscles);
-        vec![
+        let mut cols: Vec<(&'static str, Vec<usize>, &[f64])> = vec![
             ("time_s", vec![], &self.time_s),
             ("q", vec![n], &self.q),
             ("u", vec![n], &self.u),
@@ -208,7 +224,14 @@ impl Trajectory {
             ("contact_generalized_force_n_m", vec![n], &self.contact_generalized_force_n_m),
             ("contact_energy_j", vec![], &self.contact_energy_j),
             ("hyoid_offset_m", vec![2], &self.hyoid_offset_m),
-        ]
+        ];
+        if self.n_soft > 0 {
+            let ns = self.n_soft;
+            cols.push(("soft_length_m", vec![ns], &self.soft_length_m));
+            cols.push(("soft_length_rate_m_s", vec![ns], &self.soft_length_rate_m_s));
+            cols.push(("soft_tissue_force_n", vec![ns], &self.soft_tissue_force_n));
+        }
+        cols
     }
 
     /// Row `i` of a [N, w] series.

@@ -650,3 +650,86 @@ mod tests {
         assert!((ax.stiffness_n_per_m - k).abs() < 1e-12 * k);
     }
 }
+
+/// The soft-tongue numbers of a strike (the species presets' calibration targets).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrikeMetrics {
+    /// Rest length of the tongue (segments 1..): tissue rest lengths, rigid segments' lengths.
+    pub rest_length_m: f64,
+    /// Time the tongue tip first passes over the symphysis (its coordinate along the jaw beyond
+    /// the jaw's length); NaN if it never does.
+    pub passes_symphysis_s: f64,
+    /// Shortest tongue before that time, as a fraction of the rest length, and when.
+    pub min_length_before_symphysis: f64,
+    pub min_length_s: f64,
+    /// Longest tongue over the strike, as a fraction of the rest length, and when.
+    pub peak_length: f64,
+    pub peak_length_s: f64,
+    /// Largest distance of the tongue tip from the jaw tip (the symphysis).
+    pub reach_m: f64,
+    /// Peak tongue-tip acceleration in the head frame (second differences at the 0.1 ms step), in g.
+    pub peak_tip_acceleration_g: f64,
+    pub peak_gape_deg: f64,
+}
+
+/// Simulate the preset's default strike for `duration_s` (RK4 at the default step, every step
+/// recorded) and measure it.
+pub fn strike_metrics(model: &crate::model::Model, duration_s: f64) -> Result<StrikeMetrics, crate::error::Error> {
+    use crate::sim::{simulate, SimOptions};
+    let mut inputs = crate::actuation::OpenLoop::default_strike(&model.params);
+    let mut opts = SimOptions::new(model.params.strike.start_time_s, duration_s);
+    let dt = crate::sim::Integrator::DEFAULT_DT_S;
+    opts.output_rate_hz = 1.0 / dt;
+    let t = simulate(model, &mut inputs, &model.initial_state(), &opts)?;
+    let n = model.n_segments();
+    let rest: f64 =
+        model.params.segments[1..].iter().map(|s| s.axial.as_ref().map_or(s.length_m, |a| a.rest_length(s))).sum();
+    let ns = model.n_soft();
+    let soft_index: Vec<Option<usize>> = model.soft.as_ref().map_or(vec![None; n], |s| s.index.clone());
+    let length = |i: usize| -> f64 {
+        (1..n)
+            .map(|k| match soft_index[k] {
+                Some(j) => t.soft_length_m[i * ns + j],
+                None => model.params.segments[k].length_m,
+            })
+            .sum()
+    };
+    let jaw_len = model.params.segments[0].length_m;
+    let (mut passes, mut min_l, mut min_t, mut peak_l, mut peak_t) = (f64::NAN, f64::INFINITY, f64::NAN, 0.0, f64::NAN);
+    let (mut reach, mut acc, mut gape): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for i in 0..t.len() {
+        let tip = t.row(&t.tongue_tip_xy_m, i);
+        let jaw_tip = t.row(&t.jaw_tip_xy_m, i);
+        let th = t.row(&t.theta_rad, i)[0];
+        let along = tip[0] * th.cos() + tip[1] * th.sin();
+        if passes.is_nan() && along > jaw_len {
+            passes = t.time_s[i];
+        }
+        let l = length(i);
+        if passes.is_nan() && l < min_l {
+            (min_l, min_t) = (l, t.time_s[i]);
+        }
+        if l > peak_l {
+            (peak_l, peak_t) = (l, t.time_s[i]);
+        }
+        reach = reach.max(((tip[0] - jaw_tip[0]).powi(2) + (tip[1] - jaw_tip[1]).powi(2)).sqrt());
+        gape = gape.max(t.gape_deg[i]);
+        if i > 0 && i + 1 < t.len() {
+            let (a, b) = (t.row(&t.tongue_tip_xy_m, i - 1), t.row(&t.tongue_tip_xy_m, i + 1));
+            let ax = (b[0] - 2.0 * tip[0] + a[0]) / (dt * dt);
+            let ay = (b[1] - 2.0 * tip[1] + a[1]) / (dt * dt);
+            acc = acc.max((ax * ax + ay * ay).sqrt() / 9.81);
+        }
+    }
+    Ok(StrikeMetrics {
+        rest_length_m: rest,
+        passes_symphysis_s: passes,
+        min_length_before_symphysis: min_l / rest,
+        min_length_s: min_t,
+        peak_length: peak_l / rest,
+        peak_length_s: peak_t,
+        reach_m: reach,
+        peak_tip_acceleration_g: acc,
+        peak_gape_deg: gape,
+    })
+}
