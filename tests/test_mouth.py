@@ -21,7 +21,7 @@ GOLDEN = {
     "frogtongue/TongueTrack-v0": "86e735e9cca36f64f17a6f2dc51e872a",
     "frogtongue/PreyStrike-v0": "74a3577370f0a0e7c32e3555bdd398ea",
 }
-MOUTH_PRESETS = ["litoria-caerulea", "L-1", "L-2", "L-3"]
+MOUTH_PRESETS = ["litoria-caerulea", "L-1", "L-2", "L-3", "litoria-caerulea-soft"]
 
 
 def digest(*arrays) -> str:

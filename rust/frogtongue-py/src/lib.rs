@@ -164,7 +164,7 @@ impl NativePlant {
 
     #[staticmethod]
     fn preset_names() -> Vec<&'static str> {
-        frogtongue::params::PRESET_NAMES.to_vec()
+        frogtongue::params::all_preset_names()
     }
 
     fn to_json_str(&self, py: Python<'_>) -> PyResult<String> {

@@ -54,6 +54,7 @@ fn report(name: &str, params: PlantParams, verbose: bool) {
         let mut reach = f64::NEG_INFINITY;
         let mut worst = 0.0f64;
         let mut kin = frogtongue::chain::Kinematics::new(n);
+        let mut scratch = model.scratch();
         for i in 0..traj.len() {
             if traj.gape_deg[i] > peak {
                 peak = traj.gape_deg[i];
@@ -61,8 +62,18 @@ fn report(name: &str, params: PlantParams, verbose: bool) {
             }
             reach = reach.max(traj.row(&traj.tongue_tip_xy_m, i)[0] - jaw_len);
             if let Some(m) = &model.mouth {
-                model.chain.kinematics(traj.row(&traj.q, i), traj.row(&traj.u, i), &mut kin);
-                worst = worst.max(m.deepest_penetration_m(&kin, 1e-4));
+                if model.soft.is_some() {
+                    // A soft plant's geometry needs its segment lengths too.
+                    let q: Vec<f64> =
+                        traj.row(&traj.q, i).iter().chain(traj.row(&traj.soft_length_m, i)).copied().collect();
+                    let u: Vec<f64> =
+                        traj.row(&traj.u, i).iter().chain(traj.row(&traj.soft_length_rate_m_s, i)).copied().collect();
+                    model.coordinate_kinematics(&q, &u, &mut scratch);
+                    worst = worst.max(m.deepest_penetration_m(&scratch.kin, 1e-4));
+                } else {
+                    model.chain.kinematics(traj.row(&traj.q, i), traj.row(&traj.u, i), &mut kin);
+                    worst = worst.max(m.deepest_penetration_m(&kin, 1e-4));
+                }
             }
         }
         // After the peak: first time the tip is behind the jaw tip, first time the mouth shuts.

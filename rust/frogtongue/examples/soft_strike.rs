@@ -22,12 +22,14 @@ fn main() {
             let l: f64 = t.row(&t.soft_length_m, i).iter().sum();
             let tip = t.row(&t.tongue_tip_xy_m, i);
             println!(
-                "t={:6.1} ms gape={:5.1} len={:5.2} mm tip=({:5.1},{:5.1}) mm",
+                "t={:6.1} ms gape={:5.1} len={:5.2} mm tip=({:5.1},{:5.1}) mm lengths={:?} depth={:?}",
                 t.time_s[i] * 1e3,
                 t.gape_deg[i],
                 l * 1e3,
                 tip[0] * 1e3,
-                tip[1] * 1e3
+                tip[1] * 1e3,
+                t.row(&t.soft_length_m, i).iter().map(|v| (v * 1e4).round() / 10.0).collect::<Vec<_>>(),
+                t.row(&t.contact_depth_m, i).iter().map(|v| (v * 1e5).round() / 100.0).collect::<Vec<_>>(),
             );
         }
     }

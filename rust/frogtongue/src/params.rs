@@ -530,6 +530,18 @@ pub const PRESET_NAMES: [&str; 8] = [
     "mallett-2001-L-3",
 ];
 
+/// The presets with soft tongue segments (docs/model.md §8), loaded by [`PlantParams::preset`]
+/// like the others. Kept apart from [`PRESET_NAMES`] (the rigid plants) so that code and tests
+/// written for the rigid state layout keep iterating that list.
+pub const SOFT_PRESET_NAMES: [&str; 1] = ["litoria-caerulea-soft"];
+
+/// Every shipped preset: the rigid ones, then the soft ones.
+pub fn all_preset_names() -> Vec<&'static str> {
+    PRESET_NAMES.iter().chain(SOFT_PRESET_NAMES.iter()).copied().collect()
+}
+
+const PRESET_LITORIA_SOFT: &str = include_str!("../presets/litoria-caerulea-soft.toml");
+
 const PRESET_DEFAULT: &str = include_str!("../presets/litoria-caerulea.toml");
 const PRESET_L1: &str = include_str!("../presets/L-1.toml");
 const PRESET_L2: &str = include_str!("../presets/L-2.toml");
@@ -551,10 +563,11 @@ impl PlantParams {
             "mallett-2001-L-1" => PRESET_MALLETT_L1,
             "mallett-2001-L-2" => PRESET_MALLETT_L2,
             "mallett-2001-L-3" => PRESET_MALLETT_L3,
+            "litoria-caerulea-soft" => PRESET_LITORIA_SOFT,
             _ => {
                 return Err(ParameterError::UnknownPreset {
                     name: name.to_string(),
-                    available: PRESET_NAMES.join(", "),
+                    available: all_preset_names().join(", "),
                 })
             }
         };

@@ -638,6 +638,17 @@ mod tests {
     }
 
     #[test]
+    fn litoria_soft_genioglossus_shortens_the_tongue_before_it_passes_the_symphysis() {
+        // The mechanical puller's target (issue 11): at least 10 % shorter than at rest before
+        // the tip passes over the symphysis; the mouth's targets are tested in tests/test_mouth.py.
+        let model = Model::preset("litoria-caerulea-soft").unwrap();
+        let m = strike_metrics(&model, 0.12).unwrap();
+        assert!(m.passes_symphysis_s.is_finite() && m.passes_symphysis_s < 0.08, "{m:?}");
+        assert!(m.min_length_before_symphysis <= 0.90, "{m:?}");
+        assert!(m.min_length_s < m.passes_symphysis_s, "{m:?}");
+    }
+
+    #[test]
     fn tissue_force_and_stops_push_back_toward_the_allowed_range() {
         let model = bare_soft(0.0, false);
         let ax = &model.soft.as_ref().unwrap().axial[0];
