@@ -93,6 +93,20 @@ def test_tongue_shortening_is_not_reproduced_by_our_rigid_tongue():
     assert o.verdict == "disagrees"
 
 
+def test_tongue_shortening_on_the_soft_tongue_has_a_computed_verdict():
+    """Experiment 5 on the mechanical puller: GG does shorten the soft segments before the tip
+    passes the symphysis, yet silencing it opens the mouth wider (the measured, negative verdict
+    of docs/experiments.md)."""
+    o = ex.tongue_shortening_soft()
+    assert o.key == "tongue_shortening_soft" and o.number == 5
+    with_, without = o.rows[0], o.rows[1]
+    assert with_["min_segments_rel"] <= 0.90 < without["min_segments_rel"]
+    fails = without["peak_gape_deg"] < 0.9 * with_["peak_gape_deg"]
+    accordions = without["accordion_index"] - with_["accordion_index"] > 0.05
+    assert o.verdict == ("agrees" if fails and accordions else "partly" if fails or accordions else "disagrees")
+    assert o.verdict == "disagrees"
+
+
 def test_dynamic_stability_most_perturbed_strikes_still_protract():
     o = ex.dynamic_stability(n=20, seed=0, sweep=())
     main_rows = [r for r in o.rows if r["amplitude_multiple"] == 1.0]

@@ -421,6 +421,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                 "runtime": f"{time.perf_counter() - t0:.1f} s"}
     paths = experiments.write_reports(by_family, args.out, settings=settings)
     print("\n" + experiments.side_by_side_table(by_family))
+    # Experiment 5 again on the soft tongue, beside the rigid plants' verdicts.
+    soft = experiments.tongue_shortening_soft()
+    print("\n<" + experiments.SOFT_PLANT + "> " + soft.console())
+    rigid = " | ".join(f"{f} {o.verdict.upper()}" for f, v in by_family.items() for o in v if o.number == 5)
+    print(f"[5] rigid vs soft tongue: {rigid} | {experiments.SOFT_PLANT} {soft.verdict.upper()}")
+    paths += experiments.write_report([soft], os.path.join(args.out, experiments.SOFT_PLANT),
+                                      settings={**settings, "plant": experiments.SOFT_PLANT})
     n = sum(len(v) for v in by_family.values())
     print(f"\nwrote {len(paths)} files to {args.out} (report.md; per plant a folder with report.md, CSVs and PNGs; "
           f"{n} experiments) in {time.perf_counter() - t0:.1f} s")

@@ -801,6 +801,40 @@ def tongue_shortening(plant: Optional[Plant] = None, *, gape_fraction: float = 0
         elapsed_s=time.perf_counter() - t_start, plotter=plotter)
 
 
+SOFT_PLANT = "litoria-caerulea-soft"
+
+
+def tongue_shortening_soft(plant: Optional[Plant] = None, **kw) -> Outcome:
+    """Experiment (5) on a soft tongue (default the mechanical puller :data:`SOFT_PLANT`, whose
+    genioglossus really shortens its segments): the same strikes and the same verdict rule as
+    :func:`tongue_shortening`, reported under its own key beside the rigid plant's. Besides the
+    end-to-end length it records the summed segment length at opening (``segments_at_opening_rel``)
+    and the shortest summed length before the tip passes the symphysis (``min_segments_rel``)."""
+    plant = plant if plant is not None else Plant.preset(SOFT_PLANT)
+    o = tongue_shortening(plant, **kw)
+    rest = float(sum(s["length_m"] for s in plant.segments[1:]))
+    variants = ({}, {"excitation_scale": {"gg": 0.0}}, {"excitation_scale": {"gg": float(kw.get("probe_scale", 5.0))}})
+    for row, v in zip(o.rows, variants):
+        r = _strike(plant, **v)
+        total = r.soft_length_m.sum(axis=1) if plant.n_soft else np.full(r.n_samples, rest)
+        t0, t1 = protraction_window(r)
+        i_open = int(np.flatnonzero(_window(r, t0, t1))[0])
+        jaw_len = plant.segments[0]["length_m"]
+        along = r.tongue_tip_xy_m[:, 0] * np.cos(r.theta_rad[:, 0]) + r.tongue_tip_xy_m[:, 1] * np.sin(r.theta_rad[:, 0])
+        passed = np.flatnonzero(along > jaw_len)
+        before = slice(0, int(passed[0]) if passed.size else r.n_samples)
+        row["segments_at_opening_rel"] = float(total[i_open] / rest)
+        row["min_segments_rel"] = float(total[before].min() / rest)
+    with_, without = o.rows[0], o.rows[1]
+    o.claims.append(("(mechanism, soft) GG shortens the tongue segments before the tip passes the symphysis",
+                     f"shortest summed segment length {with_['min_segments_rel']:.3f} (with) vs "
+                     f"{without['min_segments_rel']:.3f} (without) of rest", "n/a"))
+    o.key, o.title = "tongue_shortening_soft", f"Tongue shortening on the soft tongue ({plant.name})"
+    o.measured += (f"; summed segment length: shortest before the symphysis {with_['min_segments_rel']:.3f} (with) vs "
+                   f"{without['min_segments_rel']:.3f} (without) of rest")
+    return o
+
+
 # --------------------------------------------------------------------------------------------
 # (6) Dynamic stability
 # --------------------------------------------------------------------------------------------
