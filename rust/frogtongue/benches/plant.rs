@@ -1,6 +1,7 @@
-//! Criterion benchmarks of the plant, the 2001 model (`mallett-2001`, no mouth) and the default
-//! plant with the mouth (`litoria-caerulea`) side by side: one derivative, one RK4 substep, and
-//! full 200 ms rollouts.
+//! Criterion benchmarks of the plant, the 2001 model (`mallett-2001`, no mouth), the default
+//! plant with the mouth (`litoria-caerulea`) and its soft-tongue variant
+//! (`litoria-caerulea-soft`: three axial coordinates, docs/model.md §8) side by side: one
+//! derivative, one RK4 substep, and full 200 ms rollouts.
 //!
 //! Run (one group per filter, every plant of a group in the same run):
 //! `cargo bench -p frogtongue --bench plant -- --warm-up-time 2 --measurement-time 5 rk4_substep`
@@ -25,6 +26,7 @@ use frogtongue::{simulate, Forces, Integrator, Model, OpenLoop, SimOptions};
 
 const MALLETT: &str = "mallett-2001";
 const MOUTH: &str = "litoria-caerulea";
+const SOFT: &str = "litoria-caerulea-soft";
 /// The benches' former mid-strike state: `[q (rad), u (rad/s), activations]`, t = 20 ms (inside
 /// the opening jaw pulse of the default strike, 2 ms .. 30 ms).
 const REFERENCE_STATE: [f64; 10] = [-0.5, 1.0, 0.3, -0.2, -3.0, 20.0, 4.0, -2.0, 0.2, 0.05];
@@ -57,12 +59,14 @@ fn strike_state(model: &Model, pick: impl Fn(&frogtongue::Trajectory) -> usize) 
     opts.output_rate_hz = 1.0 / DT_S;
     let traj = simulate(model, &mut OpenLoop::default_strike(&model.params), &model.initial_state(), &opts)
         .expect("default strike runs");
-    let (n, m) = (model.n_segments(), model.n_muscles());
+    let (n, m, ns) = (model.n_segments(), model.n_muscles(), model.n_soft());
     let i = pick(&traj);
-    let mut y = Vec::with_capacity(2 * n + m);
+    let mut y = Vec::with_capacity(model.state_len());
     y.extend_from_slice(&traj.q[i * n..(i + 1) * n]);
     y.extend_from_slice(&traj.u[i * n..(i + 1) * n]);
     y.extend_from_slice(&traj.activation[i * m..(i + 1) * m]);
+    y.extend_from_slice(&traj.soft_length_m[i * ns..(i + 1) * ns]);
+    y.extend_from_slice(&traj.soft_length_rate_m_s[i * ns..(i + 1) * ns]);
     (traj.time_s[i], y)
 }
 
@@ -95,6 +99,11 @@ fn cases() -> Vec<Case> {
     let (t_contact, y_contact) = in_contact(&mouth);
     assert_eq!(contacts(&mouth, t_free, &y_free), 0, "the in-flight state must touch no bone");
     assert!(contacts(&mouth, t_contact, &y_contact) > 0, "the contact state must touch bone");
+    let soft = model(SOFT);
+    let (t_soft_free, y_soft_free) = in_flight(&soft);
+    let (t_soft_contact, y_soft_contact) = in_contact(&soft);
+    assert_eq!(contacts(&soft, t_soft_free, &y_soft_free), 0, "the soft in-flight state must touch no bone");
+    assert!(contacts(&soft, t_soft_contact, &y_soft_contact) > 0, "the soft contact state must touch bone");
     vec![
         Case {
             label: format!("{MALLETT}/reference_state"),
@@ -109,6 +118,8 @@ fn cases() -> Vec<Case> {
         Case { label: format!("{MALLETT}/at_mouth_contact"), model: mallett2, t: t_contact, y: y_contact.clone() },
         Case { label: format!("{MOUTH}/in_flight"), model: mouth.clone(), t: t_free, y: y_free },
         Case { label: format!("{MOUTH}/contact"), model: mouth, t: t_contact, y: y_contact },
+        Case { label: format!("{SOFT}/in_flight"), model: soft.clone(), t: t_soft_free, y: y_soft_free },
+        Case { label: format!("{SOFT}/contact"), model: soft, t: t_soft_contact, y: y_soft_contact },
     ]
 }
 
@@ -154,7 +165,7 @@ fn bench_rk4_substep(c: &mut Criterion) {
 
 fn rollout(c: &mut Criterion, group: &str, integrator: Integrator) {
     let mut g = c.benchmark_group(group);
-    for preset in [MALLETT, MOUTH] {
+    for preset in [MALLETT, MOUTH, SOFT] {
         let model = model(preset);
         let y0 = model.initial_state();
         let mut opts = SimOptions::new(model.params.strike.start_time_s, ROLLOUT_S);

@@ -111,8 +111,8 @@ pub struct SegmentParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxialParams {
-    /// Young's modulus of the tissue (leopard frog tongue ≈ 4.2 kPa, Kier & Smith via
-    /// notes/anatomy.md).
+    /// Young's modulus of the tissue (leopard frog tongue ≈ 4.2 kPa: Noel et al. 2017, Noel & Hu
+    /// 2018, via notes/anatomy.md).
     pub youngs_modulus_pa: f64,
     /// Viscosity of the Kelvin–Voigt dashpot (stress per strain rate).
     #[serde(default)]
