@@ -440,6 +440,14 @@ impl EnvBatch {
         let (n, m) = (first.n_segments(), first.n_muscles());
         for model in &base_models {
             action_muscles(model)?;
+            if model.soft.is_some() {
+                // The observations, reach bounds and tip kinematics here are those of a rigid chain.
+                return Err(InputError::new(
+                    "plant",
+                    format!("{:?} has soft segments, which the environments do not support yet", model.params.name),
+                )
+                .into());
+            }
             if model.n_segments() != n || model.n_muscles() != m {
                 return Err(
                     InputError::new("plant", "every plant of a batch must have the same segments and muscles").into()
