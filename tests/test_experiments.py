@@ -194,7 +194,14 @@ def test_reproduce_quick_writes_every_artifact_for_both_plants(tmp_path, capsys)
             assert len(list(csv.DictReader(fh))) == len(load_trials(family=fam))
         with open(out / fam / "6-dynamic_stability.csv", newline="", encoding="utf-8") as fh:
             assert all(math.isfinite(float(r["reach_mm"])) for r in csv.DictReader(fh))
-    assert printed.count("verdict:") == 12 and printed.count("side by side:") == 6
+    # 6 experiments on 2 plants, and experiment 5 again on the soft tongue
+    assert printed.count("verdict:") == 13 and printed.count("side by side:") == 6
+    assert "[5] rigid vs soft tongue: mallett-2001 DISAGREES | litoria-caerulea DISAGREES | " \
+           f"{ex.SOFT_PLANT} DISAGREES" in printed
+    soft_dir = out / ex.SOFT_PLANT
+    assert "Tongue shortening on the soft tongue" in (soft_dir / "report.md").read_text(encoding="utf-8")
+    with open(soft_dir / "5-tongue_shortening_soft.csv", newline="", encoding="utf-8") as fh:
+        assert [float(r["min_segments_rel"]) < 0.9 for r in csv.DictReader(fh)][0]
     for line in printed.splitlines():
         if line.strip().startswith("verdict:"):
             assert line.split()[1].lower() in ex.VERDICTS
