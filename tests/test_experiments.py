@@ -93,6 +93,20 @@ def test_tongue_shortening_is_not_reproduced_by_our_rigid_tongue():
     assert o.verdict == "disagrees"
 
 
+def test_tongue_shortening_on_the_soft_tongue_has_a_computed_verdict():
+    """Experiment 5 on the mechanical puller: GG does shorten the soft segments before the tip
+    passes the symphysis, yet silencing it opens the mouth wider (the measured, negative verdict
+    of docs/experiments.md)."""
+    o = ex.tongue_shortening_soft()
+    assert o.key == "tongue_shortening_soft" and o.number == 5
+    with_, without = o.rows[0], o.rows[1]
+    assert with_["min_segments_rel"] <= 0.90 < without["min_segments_rel"]
+    fails = without["peak_gape_deg"] < 0.9 * with_["peak_gape_deg"]
+    accordions = without["accordion_index"] - with_["accordion_index"] > 0.05
+    assert o.verdict == ("agrees" if fails and accordions else "partly" if fails or accordions else "disagrees")
+    assert o.verdict == "disagrees"
+
+
 def test_dynamic_stability_most_perturbed_strikes_still_protract():
     o = ex.dynamic_stability(n=20, seed=0, sweep=())
     main_rows = [r for r in o.rows if r["amplitude_multiple"] == 1.0]
@@ -180,7 +194,14 @@ def test_reproduce_quick_writes_every_artifact_for_both_plants(tmp_path, capsys)
             assert len(list(csv.DictReader(fh))) == len(load_trials(family=fam))
         with open(out / fam / "6-dynamic_stability.csv", newline="", encoding="utf-8") as fh:
             assert all(math.isfinite(float(r["reach_mm"])) for r in csv.DictReader(fh))
-    assert printed.count("verdict:") == 12 and printed.count("side by side:") == 6
+    # 6 experiments on 2 plants, and experiment 5 again on the soft tongue
+    assert printed.count("verdict:") == 13 and printed.count("side by side:") == 6
+    assert "[5] rigid vs soft tongue: mallett-2001 DISAGREES | litoria-caerulea DISAGREES | " \
+           f"{ex.SOFT_PLANT} DISAGREES" in printed
+    soft_dir = out / ex.SOFT_PLANT
+    assert "Tongue shortening on the soft tongue" in (soft_dir / "report.md").read_text(encoding="utf-8")
+    with open(soft_dir / "5-tongue_shortening_soft.csv", newline="", encoding="utf-8") as fh:
+        assert [float(r["min_segments_rel"]) < 0.9 for r in csv.DictReader(fh)][0]
     for line in printed.splitlines():
         if line.strip().startswith("verdict:"):
             assert line.split()[1].lower() in ex.VERDICTS

@@ -464,7 +464,8 @@ impl Mouth {
         }
         // The quiet path: no bone had a feature near the last time every list was checked,
         // and nothing has moved far enough since to reach one.
-        if anchor.reach_m > 0.0 {
+        // (Soft segments thin as they stretch: their radius changes, so they take the full scan.)
+        if anchor.reach_m > 0.0 && !k.soft {
             if anchor.still_clear(k, &self.bones) {
                 return;
             }
@@ -481,7 +482,7 @@ impl Mouth {
             let frame = Frame::of(k, bone.body);
             // Strict, and false for NaN: a list is reused only while provably complete.
             let reach2 = fc.reach_m * fc.reach_m;
-            let mut within = fc.reach_m > 0.0;
+            let mut within = fc.reach_m > 0.0 && !k.soft;
             let (world, local, built) = (&k.joint_m[j_lo..=j_hi], &mut local_m[j_lo..=j_hi], &fc.built_m[j_lo..=j_hi]);
             let mut moved2: f64 = 0.0;
             for ((w, l), b) in world.iter().zip(local.iter_mut()).zip(built) {
@@ -491,7 +492,7 @@ impl Mouth {
                 moved2 = if d2 > moved2 { d2 } else { moved2 };
             }
             if !within {
-                self.rebuild(bone, &local_m[..=j_hi], fc);
+                self.rebuild(k, bone, &local_m[..=j_hi], fc);
                 moved2 = 0.0;
             }
             clear_reach = if fc.features.is_empty() { clear_reach.min(fc.reach_m - moved2.sqrt()) } else { 0.0 };
@@ -499,7 +500,7 @@ impl Mouth {
                 let (seg, c_l, n_l, depth) = match *f {
                     Feature::EndEdge { pair, joint, edge } => {
                         let seg = bone.pairs[pair as usize].0;
-                        let r = self.radius_m[seg].expect("paired capsules have a radius");
+                        let r = self.capsule_radius_m(k, seg);
                         let e = &bone.edges[edge as usize];
                         let w = local_m[joint as usize] - e.a;
                         let along = w.dot(&e.t);
@@ -514,7 +515,7 @@ impl Mouth {
                     }
                     Feature::Corner { pair, corner } => {
                         let seg = bone.pairs[pair as usize].0;
-                        let r = self.radius_m[seg].expect("paired capsules have a radius");
+                        let r = self.capsule_radius_m(k, seg);
                         let cr = &bone.corners[corner as usize];
                         let (a, b) = (local_m[seg], local_m[seg + 1]);
                         let ab = b - a;
@@ -548,8 +549,19 @@ impl Mouth {
                 let (j0, j1) = (bone.body, seg + 1);
                 let w = sum_u[j1] - sum_u[j0];
                 let m = sum_up[j1] - sum_up[j0];
-                let v_rel = perp(cw * w - m);
-                let fnorm = self.law.normal_force_n(depth, -nw.dot(&v_rel));
+                let mut v_rel = perp(cw * w - m);
+                let mut depth_rate = -nw.dot(&v_rel);
+                if k.soft {
+                    // Length rates move the capsule's material point too (the bone rides on a
+                    // rigid body proximal to every soft segment: validated). The material point
+                    // is on the capsule's axis, r − δ from c along n.
+                    let r = self.capsule_radius_m(k, seg);
+                    v_rel += k.axial_point_velocity(seg, cw + nw * (r - depth));
+                    depth_rate = -nw.dot(&v_rel);
+                    // The thinning radius r/√λ changes the depth at ṙ = −r·v/(2ℓ).
+                    depth_rate -= r * k.length_rate_m_s[seg] / (2.0 * k.length_m[seg]);
+                }
+                let fnorm = self.law.normal_force_n(depth, depth_rate);
                 let tw = perp(nw);
                 let vt = tw.dot(&v_rel);
                 let vs = self.law.friction_velocity_m_s;
@@ -581,20 +593,32 @@ impl Mouth {
                 }
             }
         }
-        if clear_reach > 0.0 {
+        if clear_reach > 0.0 && !k.soft {
             anchor.set(k, &self.bones, clear_reach);
+        }
+    }
+
+    /// The capsule radius of segment `seg` in the kinematics `k` (a soft segment thins as it
+    /// stretches, at constant volume).
+    #[inline(always)]
+    fn capsule_radius_m(&self, k: &Kinematics, seg: usize) -> f64 {
+        let r = self.radius_m[seg].expect("paired capsules have a radius");
+        if k.soft {
+            r * k.thinning[seg]
+        } else {
+            r
         }
     }
 
     /// Rebuild a bone's feature list from the joints in its frame (`local[j]`): keep the
     /// features less than the skin from contact, in the full scan's order, and record the
     /// reach (how far the least close feature left out is from contact).
-    fn rebuild(&self, bone: &Bone, local: &[Vector2<f64>], fc: &mut FeatureCache) {
+    fn rebuild(&self, k: &Kinematics, bone: &Bone, local: &[Vector2<f64>], fc: &mut FeatureCache) {
         let skin = self.skin_m;
         fc.features.clear();
         let mut reach = f64::INFINITY;
         for (pi, &(seg, proximal)) in bone.pairs.iter().enumerate() {
-            let r = self.radius_m[seg].expect("paired capsules have a radius");
+            let r = self.capsule_radius_m(k, seg);
             let (a, b) = (local[seg], local[seg + 1]);
             let (lo, hi) = (a.inf(&b), b.sup(&a));
             // Broad phase: the capsule's box against the bone's (which holds every edge's).
@@ -667,7 +691,7 @@ impl Mouth {
                 (k.joint_m[bone.body - 1], k.cos[bone.body - 1], k.sin[bone.body - 1])
             };
             for &(seg, _) in &bone.pairs {
-                let r = self.radius_m[seg].expect("radius");
+                let r = self.radius_m[seg].expect("radius") * if k.soft { k.thinning[seg] } else { 1.0 };
                 let (a, b) = (k.joint_m[seg], k.joint_m[seg + 1]);
                 let steps = (((b - a).norm() / step_m).ceil() as usize).max(1);
                 for j in 0..=steps {
