@@ -423,7 +423,7 @@ impl Mouth {
     /// joint rates `u`; adds the generalized forces to `gen_force` and records them in `cs`.
     ///
     /// **Feature lists.** Each bone keeps, in `cs`, the features (endpoint–edge, corner–axis)
-    /// that were within a skin (the largest capsule radius) of contact when the list was built,
+    /// that were within a skin (5 % of the largest capsule radius) of contact when it was built,
     /// and the least distance any feature left out was from contact (its reach). The
     /// distances of both feature kinds are 1-Lipschitz in the capsule endpoints, so while no
     /// joint has moved as far as the reach in the bone's frame since the build, no feature left
