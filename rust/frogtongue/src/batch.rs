@@ -313,6 +313,22 @@ pub struct EpisodeSpec {
     pub prey_mass_kg: f64,
 }
 
+impl EpisodeSpec {
+    /// No randomization: reference (or base model) `reference`, the nominal plant and initial
+    /// state, the prey at the origin with no mass.
+    pub fn nominal(reference: usize) -> Self {
+        Self {
+            reference,
+            prey_xy_m: [0.0, 0.0],
+            muscle_strength: vec![],
+            segment_mass: vec![],
+            q_offset_rad: vec![],
+            u_offset_rad_s: vec![],
+            prey_mass_kg: 0.0,
+        }
+    }
+}
+
 /// Where the prey is in a capture episode.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PreyState {
@@ -389,15 +405,7 @@ impl Slot {
     fn fresh(model: &Arc<Model>, muscle_of_action: [usize; 2]) -> Self {
         let (n, m) = (model.n_segments(), model.n_muscles());
         Slot {
-            spec: EpisodeSpec {
-                reference: 0,
-                prey_xy_m: [0.0, 0.0],
-                muscle_strength: vec![],
-                segment_mass: vec![],
-                q_offset_rad: vec![],
-                u_offset_rad_s: vec![],
-                prey_mass_kg: 0.0,
-            },
+            spec: EpisodeSpec::nominal(0),
             y: model.initial_state(),
             y_prev: model.initial_state(),
             k: 0,
@@ -1477,15 +1485,7 @@ mod tests {
     }
 
     fn spec() -> EpisodeSpec {
-        EpisodeSpec {
-            reference: 0,
-            prey_xy_m: [0.0; 2],
-            muscle_strength: vec![],
-            segment_mass: vec![],
-            q_offset_rad: vec![],
-            u_offset_rad_s: vec![],
-            prey_mass_kg: 0.0,
-        }
+        EpisodeSpec::nominal(0)
     }
 
     struct Bufs {

@@ -133,15 +133,7 @@ impl TrajoptProblem {
         let diverged_col = self.batch.config().info_names().iter().position(|k| *k == "diverged").expect("track info");
         let mut obs = vec![0.0f32; n * d];
         for i in 0..n {
-            let spec = EpisodeSpec {
-                reference: self.reference,
-                prey_xy_m: [0.0, 0.0],
-                muscle_strength: vec![],
-                segment_mass: vec![],
-                q_offset_rad: vec![],
-                u_offset_rad_s: vec![],
-                prey_mass_kg: 0.0,
-            };
+            let spec = EpisodeSpec::nominal(self.reference);
             self.batch.reset(i, spec, &mut obs[i * d..(i + 1) * d])?;
         }
         let profiles: Vec<Vec<[f32; ACTION_LEN]>> =
@@ -284,15 +276,7 @@ mod tests {
         let mut b = track_batch(vec![[0.0; 5]; n_steps + 1]);
         let (d, w) = (b.obs_len(), b.info_len());
         let mut obs = vec![0.0f32; d];
-        let spec = EpisodeSpec {
-            reference: 0,
-            prey_xy_m: [0.0, 0.0],
-            muscle_strength: vec![],
-            segment_mass: vec![],
-            q_offset_rad: vec![],
-            u_offset_rad_s: vec![],
-            prey_mass_kg: 0.0,
-        };
+        let spec = EpisodeSpec::nominal(0);
         b.reset(0, spec, &mut obs).unwrap();
         // gape, jaw tip x, y, tongue tip x, y from the observation layout.
         let l = b.obs_layout();
@@ -330,15 +314,7 @@ mod tests {
         let mut one = b.resized(1).unwrap();
         let (d, w) = (one.obs_len(), one.info_len());
         let mut obs = vec![0.0f32; d];
-        let spec = EpisodeSpec {
-            reference: 0,
-            prey_xy_m: [0.0, 0.0],
-            muscle_strength: vec![],
-            segment_mass: vec![],
-            q_offset_rad: vec![],
-            u_offset_rad_s: vec![],
-            prey_mass_kg: 0.0,
-        };
+        let spec = EpisodeSpec::nominal(0);
         one.reset(0, spec, &mut obs).unwrap();
         let (mut r, mut te, mut tr, mut info) = (vec![0.0], vec![false], vec![false], vec![0.0; w]);
         let mut want = 0.0;
