@@ -5,6 +5,7 @@
 //!
 //! `cargo run --release -p frogtongue --example time_contacts`
 use frogtongue::chain::Kinematics;
+use frogtongue::integrator::Rk4;
 use frogtongue::{simulate, Forces, Model, OpenLoop, SimOptions};
 use std::hint::black_box;
 use std::time::Instant;
@@ -69,11 +70,15 @@ fn main() {
     let env = |k: &str, d: usize| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
     let reps = env("TIME_CONTACTS_REPS", 200_000);
     let rounds = env("TIME_CONTACTS_ROUNDS", 15);
-    // TIME_CONTACTS_ONLY=apply|mouth|mallett times one kernel (the others run once).
+    // TIME_CONTACTS_ONLY=apply|forces|mouth|mallett|substep_mouth|substep_mallett times one kernel (the others run once).
     let only = std::env::var("TIME_CONTACTS_ONLY").unwrap_or_default();
     let reps_of = |k: &str| if only.is_empty() || only == k { reps } else { 1 };
     let t_apply = min_of(rounds, reps_of("apply"), || {
         mouth.apply(black_box(&k), black_box(&y[n..2 * n]), &mut cs, &mut g);
+        black_box(&g);
+    });
+    let t_forces = min_of(rounds, reps_of("forces"), || {
+        mouth.add_generalized_forces(black_box(&k), black_box(&y[n..2 * n]), &mut cs, &mut g);
         black_box(&g);
     });
     let mut dy = vec![0.0; y.len()];
@@ -87,8 +92,27 @@ fn main() {
         mallett.derivative(black_box(t), black_box(&y), &inputs_m, &mut sm, &mut dy);
         black_box(&dy);
     });
+    // One RK4 substep of 0.1 ms from the state (as benches/plant.rs `rk4_substep` times it).
+    let substep = |model: &Model, s: &mut frogtongue::model::Scratch, which: &str| {
+        let inputs = OpenLoop::default_strike(&model.params);
+        let len = model.state_len();
+        let mut rk = Rk4::new(len);
+        let mut f0 = vec![0.0; len];
+        model.derivative(t, &y, &inputs, s, &mut f0);
+        let (mut y1, mut f_end) = (y.clone(), vec![0.0; len]);
+        min_of(rounds, reps_of(which), || {
+            y1.copy_from_slice(&y);
+            rk.step(model, &inputs, s, black_box(t), black_box(1e-4), &mut y1, &f0, &mut f_end);
+            black_box((&y1, &f_end));
+        })
+    };
+    let t_sub_mouth = substep(&mouth_model, &mut s, "substep_mouth");
+    let t_sub_mallett = substep(&mallett, &mut sm, "substep_mallett");
     println!("listed features per bone: {:?}", mouth.listed_features(&cs));
     println!("Mouth::apply           {:7.1} ns", t_apply * 1e9);
+    println!("generalized forces     {:7.1} ns", t_forces * 1e9);
     println!("derivative (mouth)     {:7.1} ns", t_mouth * 1e9);
     println!("derivative (mallett)   {:7.1} ns   ratio {:.2}", t_mallett * 1e9, t_mouth / t_mallett);
+    println!("RK4 substep (mouth)    {:7.1} ns", t_sub_mouth * 1e9);
+    println!("RK4 substep (mallett)  {:7.1} ns   ratio {:.2}", t_sub_mallett * 1e9, t_sub_mouth / t_sub_mallett);
 }

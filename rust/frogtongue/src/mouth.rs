@@ -158,6 +158,10 @@ enum Power {
 impl Power {
     #[inline(always)]
     fn of(self, d: f64) -> f64 {
+        // The default exponent first, without a jump table.
+        if self == Power::ThreeHalves {
+            return d * d.sqrt();
+        }
         match self {
             Power::One => d,
             Power::ThreeHalves => d * d.sqrt(),
@@ -177,6 +181,10 @@ pub struct ContactLaw {
     pub damping_s_per_m: f64,
     pub friction_coefficient: f64,
     pub friction_velocity_m_s: f64,
+    /// 3/2·c, −μ and v_s² (the hot path's constants, formed as the law's formulas form them).
+    damping_3_2: f64,
+    neg_friction: f64,
+    friction_velocity2: f64,
 }
 
 impl ContactLaw {
@@ -198,13 +206,23 @@ impl ContactLaw {
             damping_s_per_m: c.damping_s_per_m,
             friction_coefficient: c.friction_coefficient,
             friction_velocity_m_s: c.friction_velocity_m_s,
+            damping_3_2: 1.5 * c.damping_s_per_m,
+            neg_friction: -c.friction_coefficient,
+            friction_velocity2: c.friction_velocity_m_s * c.friction_velocity_m_s,
         }
     }
 
     /// Normal force (≥ 0) at depth `d` > 0 closing at `d_rate` (m/s, positive = deeper).
     #[inline(always)]
     pub fn normal_force_n(&self, d: f64, d_rate: f64) -> f64 {
-        self.stiffness * self.power.of(d) * (1.0 + 1.5 * self.damping_s_per_m * d_rate).max(0.0)
+        self.stiffness * self.power.of(d) * (1.0 + self.damping_3_2 * d_rate).max(0.0)
+    }
+
+    /// Regularized Coulomb friction along the tangent at slip velocity `vt` under normal force
+    /// `fnorm`: `−μ·F_n·v_t/√(v_t² + v_s²)`.
+    #[inline(always)]
+    pub fn friction_force_n(&self, fnorm: f64, vt: f64) -> f64 {
+        self.neg_friction * fnorm * vt / (vt * vt + self.friction_velocity2).sqrt()
     }
 
     /// Elastic energy stored at depth `d`: k·δⁿ⁺¹/(n + 1).
@@ -233,13 +251,71 @@ pub struct ContactPoint {
     pub friction_force_n: f64,
 }
 
-/// A contact feature that a rebuild of a bone's feature list found within reach of a capsule.
+/// A contact feature that a rebuild of a bone's feature list found within reach of a capsule,
+/// with the bone geometry its test reads copied in (the hot path touches no other table).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Feature {
-    /// The capsule endpoint at joint `joint` against edge `edge`.
-    EndEdge { pair: u16, joint: u16, edge: u16 },
-    /// Convex corner `corner` against the capsule axis.
-    Corner { pair: u16, corner: u16 },
+    /// The capsule endpoint at joint `joint` of segment `seg`'s capsule against an edge (from
+    /// `a`, unit direction `t`, length `len`, outward normal `n`).
+    EndEdge { seg: u16, joint: u16, a: Vector2<f64>, t: Vector2<f64>, n: Vector2<f64>, len: f64 },
+    /// A convex corner `v` (incoming and outgoing edge directions `t_in`, `t_out`) against the
+    /// axis of segment `seg`'s capsule.
+    Corner { seg: u16, v: Vector2<f64>, t_in: Vector2<f64>, t_out: Vector2<f64> },
+}
+
+impl Feature {
+    fn end_edge(seg: usize, joint: usize, e: &Edge) -> Self {
+        Feature::EndEdge { seg: seg as u16, joint: joint as u16, a: e.a, t: e.t, n: e.n, len: e.len }
+    }
+
+    fn corner(seg: usize, c: &Corner) -> Self {
+        Feature::Corner { seg: seg as u16, v: c.v, t_in: c.t_in, t_out: c.t_out }
+    }
+
+    /// The contact of this feature against a capsule of radius `r` on the joints `pts` (bone
+    /// frame): the contact point on the bone and the normal out of it (bone frame), and the
+    /// depth; None when it does not touch.
+    #[inline(always)]
+    fn touch(&self, pts: &[Vector2<f64>], r: f64) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
+        match *self {
+            Feature::EndEdge { joint, a, t, n, len, .. } => {
+                let w = pts[joint as usize] - a;
+                let along = w.dot(&t);
+                if !(0.0..=len).contains(&along) {
+                    return None;
+                }
+                let d = w.dot(&n);
+                if d >= r || d <= -r {
+                    return None;
+                }
+                Some((a + t * along, n, r - d))
+            }
+            Feature::Corner { seg, v, t_in, t_out } => {
+                let seg = seg as usize;
+                let (a, b) = (pts[seg], pts[seg + 1]);
+                let ab = b - a;
+                let inv_len2 = 1.0 / ab.norm_squared();
+                let t = ((v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
+                let w = a + ab * t - v;
+                let d2 = w.norm_squared();
+                if d2 >= r * r || w.dot(&t_in) < 0.0 || w.dot(&t_out) > 0.0 {
+                    return None;
+                }
+                let d = d2.sqrt();
+                if d <= 0.0 {
+                    return None;
+                }
+                Some((v, w / d, r - d))
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn seg(&self) -> usize {
+        match *self {
+            Feature::EndEdge { seg, .. } | Feature::Corner { seg, .. } => seg as usize,
+        }
+    }
 }
 
 /// One bone's feature list and how far the tongue may move before it must be rebuilt.
@@ -265,31 +341,34 @@ pub struct ContactScratch {
     pub bone_depth_m: Vec<f64>,
     /// The contacts' generalized force on each joint coordinate.
     pub generalized_force_n_m: Vec<f64>,
-    /// Prefix sums over joints of u_r and u_r·p_r (relative contact velocities in O(1)).
-    sum_u: Vec<f64>,
-    sum_up: Vec<Vector2<f64>>,
     /// Joint positions in the current bone's frame.
     local_m: Vec<Vector2<f64>>,
     cache: Vec<FeatureCache>,
-    anchor: Anchor,
+    snapshot: Snapshot,
+    /// Per bone: the bound of [`Snapshot::moved`] (scratch).
+    moved_m: Vec<f64>,
 }
 
-/// Where the tongue was when no bone had a feature within reach (the quiet path of
-/// [`Mouth::apply`]).
+/// Where the tongue was when every bone's list was last checked exactly (the cheap first check
+/// of [`Mouth::apply`]).
 #[derive(Debug, Clone, Default)]
-struct Anchor {
+struct Snapshot {
     /// Joint positions (world) then.
     joint_m: Vec<Vector2<f64>>,
     /// Per bone: its body's orientation (cos, sin) and origin then, and how far its joints were
     /// from that origin.
     frame: Vec<(f64, f64, Vector2<f64>, f64)>,
-    /// How far, in every bone's frame, the joints may move from here before any bone's list
-    /// must be checked again; −∞ = not anchored.
-    reach_m: f64,
+    /// Per bone: how far (in its frame) its joints may still move from here before its list
+    /// could miss a feature; −∞ = no snapshot.
+    slack_m: Vec<f64>,
+    /// Whether every list was empty then.
+    quiet: bool,
 }
 
-impl Anchor {
-    fn set(&mut self, k: &Kinematics, bones: &[Bone], reach_m: f64) {
+impl Snapshot {
+    /// Take the snapshot at `k`, after every bone's list was checked there.
+    fn take(&mut self, k: &Kinematics, bones: &[Bone], quiet: bool) {
+        self.quiet = quiet;
         let n1 = self.joint_m.len();
         self.joint_m.copy_from_slice(&k.joint_m[..n1]);
         for (f, bone) in self.frame.iter_mut().zip(bones) {
@@ -298,31 +377,31 @@ impl Anchor {
             let far = k.joint_m[lo..=hi.max(lo).min(n1 - 1)].iter().map(|p| (p - frame.o).norm()).fold(0.0, f64::max);
             *f = (frame.c, frame.s, frame.o, far);
         }
-        self.reach_m = reach_m - 1e-12;
     }
 
-    /// Whether every joint is still provably closer than the reach to where it was, in every
-    /// bone's frame: in the head frame that is the joint's own displacement; in a moving
-    /// body's frame, p_l = Rᵀ(p − o), it is at most |Δp| + |Δo| + |ΔR|·|p − o|, with |ΔR| the
-    /// chord between the orientations (bounded by |Δcos| + |Δsin|).
+    /// How far each bone's joints have at most moved, in its frame, since the snapshot, into
+    /// `bound` (NaN for a NaN state): in the head frame that is a joint's own displacement; in
+    /// a moving body's frame, p_l = Rᵀ(p − o), it is at most |Δp| + |Δo| + |ΔR|·|p − o|, with
+    /// |ΔR| the chord between the orientations (bounded by |Δcos| + |Δsin|).
     #[inline(always)]
-    fn still_clear(&self, k: &Kinematics, bones: &[Bone]) -> bool {
-        let mut moved2: f64 = 0.0;
-        for (p, a) in k.joint_m.iter().zip(&self.joint_m) {
-            let d2 = (p - a).norm_squared();
-            moved2 = if d2 > moved2 { d2 } else { moved2 };
+    fn moved(&self, n: usize, k: &Kinematics, bones: &[Bone], bound: &mut [f64]) {
+        // The largest squared displacement, and their sum (only to carry a NaN).
+        let (mut moved2, mut sum2): (f64, f64) = (0.0, 0.0);
+        let (now, then) = (&k.joint_m[..n + 1], &self.joint_m[..n + 1]);
+        for j in 0..=n {
+            let d2 = (now[j] - then[j]).norm_squared();
+            moved2 = moved2.max(d2);
+            sum2 += d2;
         }
-        let mut turn: f64 = 0.0;
-        for (&(c, s, o, far), bone) in self.frame.iter().zip(bones) {
-            if bone.body != 0 {
+        let moved = if sum2.is_nan() { f64::NAN } else { moved2.sqrt() };
+        for ((b, &(c, s, o, far)), bone) in bound.iter_mut().zip(&self.frame).zip(bones) {
+            *b = if bone.body == 0 {
+                moved
+            } else {
                 let f = Frame::of(k, bone.body);
-                let d = (f.c - c).abs() + (f.s - s).abs();
-                let t = (f.o - o).abs().sum() + d * far;
-                turn = if t > turn { t } else { turn };
-            }
+                moved + (f.o - o).abs().sum() + ((f.c - c).abs() + (f.s - s).abs()) * far
+            };
         }
-        // False for NaN.
-        moved2.sqrt() + turn < self.reach_m
     }
 }
 
@@ -373,6 +452,8 @@ pub struct Mouth {
     pub radius_m: Vec<Option<f64>>,
     pub law: ContactLaw,
     max_contacts: usize,
+    /// `radius_m` with 0 for the segments without a capsule (which no bone pairs).
+    capsule_r_m: Vec<f64>,
     /// A rebuilt feature list keeps every feature less than this far from contact.
     skin_m: f64,
 }
@@ -390,7 +471,8 @@ impl Mouth {
         // 5 % of the largest radius: measured fastest over the default rollout (callgrind: fewer
         // instructions than 25 % or 50 %; lists stay short, rebuilds stay rare).
         let skin_m = radius_m.iter().flatten().cloned().fold(0.0, f64::max) * 0.05;
-        Some(Self { bones, radius_m, law, max_contacts, skin_m })
+        let capsule_r_m = radius_m.iter().map(|r| r.unwrap_or(0.0)).collect();
+        Some(Self { bones, radius_m, law, max_contacts, capsule_r_m, skin_m })
     }
 
     pub fn scratch(&self, n: usize) -> ContactScratch {
@@ -399,8 +481,6 @@ impl Mouth {
             bone_force_n: vec![0.0; self.bones.len()],
             bone_depth_m: vec![0.0; self.bones.len()],
             generalized_force_n_m: vec![0.0; n],
-            sum_u: vec![0.0; n + 1],
-            sum_up: vec![Vector2::zeros(); n + 1],
             local_m: vec![Vector2::zeros(); n + 1],
             cache: self
                 .bones
@@ -411,11 +491,13 @@ impl Mouth {
                     built_m: vec![Vector2::zeros(); n + 1],
                 })
                 .collect(),
-            anchor: Anchor {
+            snapshot: Snapshot {
                 joint_m: vec![Vector2::zeros(); n + 1],
                 frame: vec![(1.0, 0.0, Vector2::zeros(), 0.0); self.bones.len()],
-                reach_m: f64::NEG_INFINITY,
+                slack_m: vec![f64::NEG_INFINITY; self.bones.len()],
+                quiet: false,
             },
+            moved_m: vec![0.0; self.bones.len()],
         }
     }
 
@@ -430,8 +512,22 @@ impl Mouth {
     /// out can touch, and testing the listed ones gives exactly the full scan's contacts, in
     /// its order, with the same arithmetic (a test pins this bit for bit). Past the reach the
     /// list is rebuilt by a full scan: bone box, then edge boxes, then features.
+    ///
+    /// **Two checks.** Where every list was last checked exactly, `cs` keeps a snapshot of the
+    /// joints and of each bone's frame, and each bone's slack (its reach less how far its
+    /// joints had already moved). A world-frame bound on how far the joints can have moved in
+    /// each bone's frame since then (a few operations, no transform) is tested against that
+    /// slack first; only a bone that fails it is checked exactly in its own frame (and rebuilt
+    /// if that fails too). When no list holds a feature and every bone passes, nothing else is
+    /// evaluated (the tongue away from bone).
     pub fn apply(&self, k: &Kinematics, u: &[f64], cs: &mut ContactScratch, gen_force: &mut [f64]) {
         self.apply_to::<true>(k, u, cs, gen_force)
+    }
+
+    /// [`Mouth::apply`] for the equations of motion: only the generalized forces, added to
+    /// `gen_force` (the points, per-bone sums and energy in `cs` are left as they were).
+    pub fn add_generalized_forces(&self, k: &Kinematics, u: &[f64], cs: &mut ContactScratch, gen_force: &mut [f64]) {
+        self.apply_to::<false>(k, u, cs, gen_force)
     }
 
     /// [`Mouth::apply`]; without `RECORD` only the generalized forces (what the equations of
@@ -450,11 +546,10 @@ impl Mouth {
             bone_force_n,
             bone_depth_m,
             generalized_force_n_m,
-            sum_u,
-            sum_up,
             local_m,
             cache,
-            anchor,
+            snapshot,
+            moved_m,
         } = cs;
         if RECORD {
             points.clear();
@@ -462,94 +557,90 @@ impl Mouth {
             bone_depth_m.fill(0.0);
             generalized_force_n_m[..n].fill(0.0);
         }
-        // The quiet path: no bone had a feature near the last time every list was checked,
-        // and nothing has moved far enough since to reach one.
-        // (Soft segments thin as they stretch: their radius changes, so they take the full scan.)
-        if anchor.reach_m > 0.0 && !k.soft {
-            if anchor.still_clear(k, &self.bones) {
+        // Soft segments thin as they stretch: their radius changes, so they take the full scan.
+        let soft = k.soft;
+        if !soft {
+            snapshot.moved(n, k, &self.bones, moved_m);
+            // The quiet path: no bone had a feature near at the snapshot, and none can have
+            // come near one since.
+            if snapshot.quiet && moved_m.iter().zip(&snapshot.slack_m).all(|(m, s)| m < s) {
                 return;
             }
-            anchor.reach_m = f64::NEG_INFINITY;
         }
-        let mut sums_ready = false;
-        // How much closer than its reach each bone's joints are allowed to come from here.
-        let mut clear_reach = f64::INFINITY;
-        for (bi, (bone, fc)) in self.bones.iter().zip(cache.iter_mut()).enumerate() {
+        // Loops below run over every joint (a trip count the compiler knows where n is a
+        // constant), skipping those a bone or contact does not involve.
+        let joint = &k.joint_m[..n + 1];
+        let (u, gen_force) = (&u[..n], &mut gen_force[..n]);
+        // Whether a bone's list was checked exactly here (then the snapshot moves here).
+        let mut retake = false;
+        let bones = self.bones.iter().zip(cache.iter_mut()).zip(moved_m.iter_mut().zip(snapshot.slack_m.iter_mut()));
+        for (bi, ((bone, fc), (bound, slack))) in bones.enumerate() {
             let (j_lo, j_hi) = bone.joints;
             if j_lo > j_hi {
                 continue;
             }
+            // A bone on the head (the ground body) has the world's frame: its joints need no
+            // transform, and its contacts are already in world coordinates.
+            let ground = bone.body == 0;
             let frame = Frame::of(k, bone.body);
-            // Strict, and false for NaN: a list is reused only while provably complete.
-            let reach2 = fc.reach_m * fc.reach_m;
-            let mut within = fc.reach_m > 0.0 && !k.soft;
-            let (world, local, built) = (&k.joint_m[j_lo..=j_hi], &mut local_m[j_lo..=j_hi], &fc.built_m[j_lo..=j_hi]);
-            let mut moved2: f64 = 0.0;
-            for ((w, l), b) in world.iter().zip(local.iter_mut()).zip(built) {
-                *l = frame.to_local(*w);
-                let d2 = (*l - b).norm_squared();
-                within &= d2 < reach2;
-                moved2 = if d2 > moved2 { d2 } else { moved2 };
-            }
-            if !within {
-                self.rebuild(k, bone, &local_m[..=j_hi], fc);
-                moved2 = 0.0;
-            }
-            clear_reach = if fc.features.is_empty() { clear_reach.min(fc.reach_m - moved2.sqrt()) } else { 0.0 };
-            for f in &fc.features {
-                let (seg, c_l, n_l, depth) = match *f {
-                    Feature::EndEdge { pair, joint, edge } => {
-                        let seg = bone.pairs[pair as usize].0;
-                        let r = self.capsule_radius_m(k, seg);
-                        let e = &bone.edges[edge as usize];
-                        let w = local_m[joint as usize] - e.a;
-                        let along = w.dot(&e.t);
-                        if !(0.0..=e.len).contains(&along) {
-                            continue;
-                        }
-                        let d = w.dot(&e.n);
-                        if d >= r || d <= -r {
-                            continue;
-                        }
-                        (seg, e.a + e.t * along, e.n, r - d)
-                    }
-                    Feature::Corner { pair, corner } => {
-                        let seg = bone.pairs[pair as usize].0;
-                        let r = self.capsule_radius_m(k, seg);
-                        let cr = &bone.corners[corner as usize];
-                        let (a, b) = (local_m[seg], local_m[seg + 1]);
-                        let ab = b - a;
-                        let inv_len2 = 1.0 / ab.norm_squared();
-                        let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
-                        let w = a + ab * t - cr.v;
-                        let d2 = w.norm_squared();
-                        if d2 >= r * r || w.dot(&cr.t_in) < 0.0 || w.dot(&cr.t_out) > 0.0 {
-                            continue;
-                        }
-                        let d = d2.sqrt();
-                        if d <= 0.0 {
-                            continue;
-                        }
-                        (seg, cr.v, w / d, r - d)
-                    }
-                };
-                if !sums_ready {
-                    // Prefix sums for the relative velocities (once, only if anything touches).
-                    sum_u[0] = 0.0;
-                    sum_up[0] = Vector2::zeros();
-                    for (r, (&ur, p)) in u.iter().zip(&k.joint_m[..n]).enumerate() {
-                        sum_u[r + 1] = sum_u[r] + ur;
-                        sum_up[r + 1] = sum_up[r] + p * ur;
-                    }
-                    sums_ready = true;
+            // The cheap check first: the snapshot's bound against the slack the list had there
+            // (strict, and false for NaN); else the exact check in the bone's frame.
+            let cheap = *bound < *slack && !soft;
+            let exact = !cheap;
+            let local = &mut local_m[..n + 1];
+            if !ground && (exact || !fc.features.is_empty()) {
+                for j in 1..=n {
+                    local[j] = frame.to_local(joint[j]);
                 }
-                let cw = frame.rotate(c_l) + frame.o;
-                let nw = frame.rotate(n_l);
+            }
+            let pts: &[Vector2<f64>] = if ground { joint } else { local };
+            if exact {
+                // Strict, and false for NaN: a list is reused only while provably complete.
+                let reach2 = fc.reach_m * fc.reach_m;
+                let mut within = fc.reach_m > 0.0 && !soft;
+                let mut moved2: f64 = 0.0;
+                let built = &fc.built_m[..n + 1];
+                for j in 1..=n {
+                    if j < j_lo {
+                        continue;
+                    }
+                    let d2 = (pts[j] - built[j]).norm_squared();
+                    within &= d2 < reach2;
+                    moved2 = if d2 > moved2 { d2 } else { moved2 };
+                }
+                if !within {
+                    self.rebuild(k, bone, pts, fc);
+                    moved2 = 0.0;
+                }
+                *slack = fc.reach_m - moved2.sqrt();
+                *bound = 0.0;
+                retake = true;
+            }
+            for f in &fc.features {
+                let seg = f.seg();
+                let Some((c_l, n_l, depth)) = f.touch(pts, self.capsule_radius_m(k, seg)) else {
+                    continue;
+                };
+                let (cw, nw) = if ground { (c_l, n_l) } else { (frame.rotate(c_l) + frame.o, frame.rotate(n_l)) };
                 // Velocity of c as a point of the capsule's segment relative to the bone.
+                // v = Σ_r u_r·perp(c − p_r) over the joints r between the bone's body and the
+                // segment (those that move one relative to the other), as differences of sums
+                // from the jaw joint (Σ_{r<j1} − Σ_{r<j0}: the rounding of prefix sums).
                 let (j0, j1) = (bone.body, seg + 1);
-                let w = sum_u[j1] - sum_u[j0];
-                let m = sum_up[j1] - sum_up[j0];
-                let mut v_rel = perp(cw * w - m);
+                let (mut w, mut m, mut w0, mut m0) = (0.0, Vector2::zeros(), 0.0, Vector2::zeros());
+                for r in 0..n {
+                    if r < j1 {
+                        w += u[r];
+                        m += joint[r] * u[r];
+                    }
+                }
+                for r in 0..n {
+                    if r < j0 {
+                        w0 += u[r];
+                        m0 += joint[r] * u[r];
+                    }
+                }
+                let mut v_rel = perp(cw * (w - w0) - (m - m0));
                 let mut depth_rate = -nw.dot(&v_rel);
                 if k.soft {
                     // Length rates move the capsule's material point too (the bone rides on a
@@ -564,16 +655,16 @@ impl Mouth {
                 let fnorm = self.law.normal_force_n(depth, depth_rate);
                 let tw = perp(nw);
                 let vt = tw.dot(&v_rel);
-                let vs = self.law.friction_velocity_m_s;
-                let ft = -self.law.friction_coefficient * fnorm * vt / (vt * vt + vs * vs).sqrt();
+                let ft = self.law.friction_force_n(fnorm, vt);
                 let f = nw * fnorm + tw * ft;
-                let joints = k.joint_m[j0..j1].iter();
                 if RECORD {
-                    let (g, gc) = (&mut gen_force[j0..j1], &mut generalized_force_n_m[j0..j1]);
-                    for ((p, gr), gcr) in joints.zip(g.iter_mut()).zip(gc.iter_mut()) {
-                        let q = cross(cw - p, f);
-                        *gr += q;
-                        *gcr += q;
+                    let gc = &mut generalized_force_n_m[..n];
+                    for r in 0..n {
+                        if r >= j0 && r < j1 {
+                            let q = cross(cw - joint[r], f);
+                            gen_force[r] += q;
+                            gc[r] += q;
+                        }
                     }
                     bone_force_n[bi] += fnorm;
                     bone_depth_m[bi] = bone_depth_m[bi].max(depth);
@@ -587,14 +678,20 @@ impl Mouth {
                         friction_force_n: ft,
                     });
                 } else {
-                    for (p, gr) in joints.zip(gen_force[j0..j1].iter_mut()) {
-                        *gr += cross(cw - p, f);
+                    for r in 0..n {
+                        if r >= j0 && r < j1 {
+                            gen_force[r] += cross(cw - joint[r], f);
+                        }
                     }
                 }
             }
         }
-        if clear_reach > 0.0 && !k.soft {
-            anchor.set(k, &self.bones, clear_reach);
+        if retake && !soft {
+            // Bones that passed the cheap check keep the slack left after their bound.
+            for (s, b) in snapshot.slack_m.iter_mut().zip(moved_m.iter()) {
+                *s -= *b;
+            }
+            snapshot.take(k, &self.bones, cache.iter().all(|fc| fc.features.is_empty()));
         }
     }
 
@@ -602,7 +699,7 @@ impl Mouth {
     /// stretches, at constant volume).
     #[inline(always)]
     fn capsule_radius_m(&self, k: &Kinematics, seg: usize) -> f64 {
-        let r = self.radius_m[seg].expect("paired capsules have a radius");
+        let r = self.capsule_r_m[seg];
         if k.soft {
             r * k.thinning[seg]
         } else {
@@ -617,7 +714,7 @@ impl Mouth {
         let skin = self.skin_m;
         fc.features.clear();
         let mut reach = f64::INFINITY;
-        for (pi, &(seg, proximal)) in bone.pairs.iter().enumerate() {
+        for &(seg, proximal) in &bone.pairs {
             let r = self.capsule_radius_m(k, seg);
             let (a, b) = (local[seg], local[seg + 1]);
             let (lo, hi) = (a.inf(&b), b.sup(&a));
@@ -631,7 +728,7 @@ impl Mouth {
             let ends: &[(Vector2<f64>, usize)] = if proximal { &[(b, seg + 1), (a, seg)] } else { &[(b, seg + 1)] };
             let near = |e: &Edge| box_gap(lo, hi, e.lo, e.hi) - r;
             for &(p, joint) in ends {
-                for (i, e) in bone.edges.iter().enumerate() {
+                for e in &bone.edges {
                     let gap = near(e);
                     let slack = if gap >= skin {
                         gap
@@ -641,7 +738,7 @@ impl Mouth {
                         (-along).max(along - e.len).max(w.dot(&e.n).abs() - r)
                     };
                     if slack < skin || slack.is_nan() {
-                        fc.features.push(Feature::EndEdge { pair: pi as u16, joint: joint as u16, edge: i as u16 });
+                        fc.features.push(Feature::end_edge(seg, joint, e));
                     } else {
                         reach = reach.min(slack);
                     }
@@ -649,7 +746,7 @@ impl Mouth {
             }
             let ab = b - a;
             let inv_len2 = 1.0 / ab.norm_squared();
-            for (ci, cr) in bone.corners.iter().enumerate() {
+            for cr in &bone.corners {
                 let gap = near(&bone.edges[cr.edge]);
                 let slack = if gap >= skin {
                     gap
@@ -658,7 +755,7 @@ impl Mouth {
                     (a + ab * t - cr.v).norm() - r
                 };
                 if slack < skin || slack.is_nan() {
-                    fc.features.push(Feature::Corner { pair: pi as u16, corner: ci as u16 });
+                    fc.features.push(Feature::corner(seg, cr));
                 } else {
                     reach = reach.min(slack);
                 }
