@@ -371,7 +371,7 @@ impl NativeEnvBatch {
     }
 
     /// Joint positions, muscle paths (per muscle, per head, a polyline) and activations of env
-    /// `i`, for drawing.
+    /// `i`, for drawing; a soft plant adds `segment_thinning` (per segment, its radius factor).
     fn geometry<'py>(&mut self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
         if i >= self.batch.n_envs() {
             return Err(err(py, InputError::new("index", format!("env {i} out of range"))));
@@ -390,6 +390,10 @@ impl NativeEnvBatch {
         }
         d.set_item("muscle_paths", muscles)?;
         d.set_item("activation", g.activation)?;
+        if !g.segment_thinning.is_empty() {
+            // A soft plant: each segment's radius factor 1/√stretch (1 for a rigid segment).
+            d.set_item("segment_thinning", g.segment_thinning)?;
+        }
         let names: Vec<String> = self.batch.model(i).muscles.iter().map(|m| m.name.clone()).collect();
         d.set_item("muscle_names", names)?;
         Ok(d)

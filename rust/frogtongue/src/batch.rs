@@ -15,6 +15,11 @@
 //! activation dynamics (an action can never set an activation directly). A plant whose state
 //! diverges (non-finite or faster than `max_speed_rad_s`) is put back to its last good state and
 //! flagged, so the observation and reward stay finite.
+//!
+//! A plant with soft segments ([`crate::soft`]) runs the same way on its soft kinematics (the
+//! tip moves with the segment lengths); its observation appends the segment lengths and their
+//! rates, and a segment longer than [`SOFT_LENGTH_BOUND`] times its `max_length_m` also counts as
+//! divergence (which bounds the lengths and tip positions in the observation).
 
 use std::sync::Arc;
 
@@ -22,7 +27,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::actuation::HeldInputs;
-use crate::chain::cross;
+use crate::chain::{cross, Kinematics};
 use crate::error::{Error, InputError, ParameterError};
 use crate::model::{Forces, Model, Scratch};
 use crate::sim::Stepper;
@@ -34,6 +39,9 @@ pub const ACTION_LEN: usize = 3;
 pub const ERROR_SCALE_M: f64 = 0.01;
 /// The bound of observation entries the physics does not bound: the largest float32.
 pub const UNBOUNDED: f64 = f32::MAX as f64;
+/// A soft segment longer than this multiple of its `max_length_m` counts as divergence (its
+/// length stop would be strained by a whole `max_length_m`): the bound of the observed lengths.
+pub const SOFT_LENGTH_BOUND: f64 = 2.0;
 
 /// How actions map to plant inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -371,6 +379,36 @@ pub struct Geometry {
     /// Per muscle, per head: origin, the via points in the path, insertion.
     pub muscle_paths: Vec<Vec<Vec<[f64; 2]>>>,
     pub activation: Vec<f64>,
+    /// Per segment, the radius factor 1/√stretch of a soft segment at constant volume (1 for a
+    /// rigid one); empty for a rigid plant.
+    pub segment_thinning: Vec<f64>,
+}
+
+/// Kinematics of the full state `y` of `model` into `kin`: the soft kinematics (lengths and
+/// their rates from the state) for a plant with soft segments, else the rigid chain's.
+fn state_kinematics(model: &Model, y: &[f64], kin: &mut Kinematics) {
+    let n = model.n_segments();
+    match &model.soft {
+        Some(soft) => {
+            let (l0, ns) = (2 * n + model.n_muscles(), soft.len());
+            soft.kinematics(&model.chain, &y[..n], &y[n..2 * n], &y[l0..l0 + ns], &y[l0 + ns..l0 + 2 * ns], kin);
+        }
+        None => model.chain.kinematics(&y[..n], &y[n..2 * n], kin),
+    }
+}
+
+/// The largest length a soft segment may have in an environment (m): [`SOFT_LENGTH_BOUND`] ×
+/// its `max_length_m`.
+fn length_bound_m(ax: &crate::soft::Axial) -> f64 {
+    SOFT_LENGTH_BOUND * ax.max_length_m
+}
+
+/// Whether a soft segment of state `y` is longer than its environment bound (never for a
+/// rigid plant).
+fn beyond_length_bound(model: &Model, y: &[f64]) -> Option<(usize, f64)> {
+    let soft = model.soft.as_ref()?;
+    let l0 = 2 * model.n_segments() + model.n_muscles();
+    soft.axial.iter().zip(&y[l0..l0 + soft.len()]).position(|(ax, &l)| l > length_bound_m(ax)).map(|j| (j, y[l0 + j]))
 }
 
 struct Slot {
@@ -403,7 +441,7 @@ struct Slot {
 impl Slot {
     /// A slot that has not been reset yet, on `model`.
     fn fresh(model: &Arc<Model>, muscle_of_action: [usize; 2]) -> Self {
-        let (n, m) = (model.n_segments(), model.n_muscles());
+        let (nc, m) = (model.n_coordinates(), model.n_muscles());
         Slot {
             spec: EpisodeSpec::nominal(0),
             y: model.initial_state(),
@@ -423,9 +461,9 @@ impl Slot {
             model_free: model.clone(),
             model_loaded: None,
             home_m: [0.0, 0.0],
-            mass_a: vec![0.0; n * n],
-            mass_b: vec![0.0; n * n],
-            rhs: vec![0.0; n],
+            mass_a: vec![0.0; nc * nc],
+            mass_b: vec![0.0; nc * nc],
+            rhs: vec![0.0; nc],
         }
     }
 }
@@ -484,20 +522,15 @@ impl EnvBatch {
         }
         let first = base_models.first().ok_or_else(|| InputError::new("plant", "no plant model given"))?;
         let (n, m) = (first.n_segments(), first.n_muscles());
+        let soft_layout = |md: &Model| md.soft.as_ref().map(|s| s.index.clone());
         for model in &base_models {
             action_muscles(model)?;
-            if model.soft.is_some() {
-                // The observations, reach bounds and tip kinematics here are those of a rigid chain.
+            if model.n_segments() != n || model.n_muscles() != m || soft_layout(model) != soft_layout(first) {
                 return Err(InputError::new(
                     "plant",
-                    format!("{:?} has soft segments, which the environments do not support yet", model.params.name),
+                    "every plant of a batch must have the same segments (soft ones alike) and muscles",
                 )
                 .into());
-            }
-            if model.n_segments() != n || model.n_muscles() != m {
-                return Err(
-                    InputError::new("plant", "every plant of a batch must have the same segments and muscles").into()
-                );
             }
         }
         match &cfg.task {
@@ -537,7 +570,7 @@ impl EnvBatch {
                 }
             }
         }
-        let obs_len = Self::obs_len_for(&cfg, n, m);
+        let obs_len = Self::obs_len_for(&cfg, n, m, first.n_soft());
         let base_models: Vec<Arc<Model>> = base_models.into_iter().map(Arc::new).collect();
         let references: Vec<Arc<Reference>> = references.into_iter().map(Arc::new).collect();
         let model = base_models[0].clone();
@@ -580,7 +613,7 @@ impl EnvBatch {
         self.references.get(i).map(|r| r.as_ref())
     }
 
-    fn obs_len_for(cfg: &EnvConfig, n: usize, m: usize) -> usize {
+    fn obs_len_for(cfg: &EnvConfig, n: usize, m: usize, n_soft: usize) -> usize {
         let plant = 2 * n + 4 * m + 5;
         plant
             + match &cfg.task {
@@ -588,6 +621,7 @@ impl EnvBatch {
                 Task::Prey(_) => 5,
                 Task::Capture(_) => 6,
             }
+            + 2 * n_soft
     }
 
     pub fn config(&self) -> &EnvConfig {
@@ -619,6 +653,11 @@ impl EnvBatch {
     /// divergence), activations in [0, 1], targets within the references' range, the phase in
     /// [0, 1]. Entries the physics does not bound get ±[`UNBOUNDED`] (the largest float32: any
     /// finite observation lies inside; Gymnasium's checker warns on infinite bounds).
+    ///
+    /// A plant with soft segments appends, after the task's entries, each soft segment's length
+    /// `length_<segment>` (m, in (0, [`SOFT_LENGTH_BOUND`]·`max_length_m`]: longer counts as
+    /// divergence), then each one's rate `length_rate_<segment>` (m/s, lengthening positive), in
+    /// the order of the segments; its reach takes each soft segment at that bound.
     pub fn obs_layout(&self) -> Vec<(String, &'static str, f64, f64)> {
         let model = &self.base_models[0];
         let n = model.n_segments();
@@ -626,9 +665,14 @@ impl EnvBatch {
         let mut reach = 0.0f64;
         let mut jaw_len = 0.0f64;
         let mut a_hi = 1.0f64;
+        // A segment's longest length in an environment: its own (rigid) or its soft bound.
+        let seg_len = |md: &Model, i: usize| match md.soft.as_ref().and_then(|s| s.index[i].map(|j| &s.axial[j])) {
+            Some(ax) => length_bound_m(ax),
+            None => md.chain.segments[i].length_m,
+        };
         for md in &self.base_models {
-            reach = reach.max(md.chain.segments.iter().map(|s| s.length_m).sum::<f64>());
-            jaw_len = jaw_len.max(md.chain.segments[0].length_m);
+            reach = reach.max((0..md.n_segments()).map(|i| seg_len(md, i)).sum::<f64>());
+            jaw_len = jaw_len.max(seg_len(md, 0));
             if let Some(a) = &md.params.initial.activation {
                 a_hi = a.iter().fold(a_hi, |x, v| x.max(*v));
             }
@@ -710,6 +754,19 @@ impl EnvBatch {
                 out.push(("prey_minus_tip_y".into(), "m", -big, big));
                 out.push(("adhered".into(), "1", 0.0, 1.0));
                 out.push(("phase".into(), "t/T", 0.0, 1.0));
+            }
+        }
+        if let Some(soft) = &model.soft {
+            for (j, ax) in soft.axial.iter().enumerate() {
+                let hi = self
+                    .base_models
+                    .iter()
+                    .map(|md| length_bound_m(&md.soft.as_ref().expect("same soft layout").axial[j]))
+                    .fold(0.0, f64::max);
+                out.push((format!("length_{}", seg_names[ax.segment]), "m", 0.0, hi));
+            }
+            for ax in &soft.axial {
+                out.push((format!("length_rate_{}", seg_names[ax.segment]), "m/s", -big, big));
             }
         }
         debug_assert_eq!(out.len(), self.obs_len);
@@ -805,6 +862,13 @@ impl EnvBatch {
 
     /// Capture: the episode's plant with the prey on the pad — the last segment carrying the
     /// prey as a point mass at its tip (mass, centre of mass and inertia combined).
+    ///
+    /// A soft last segment carries it at its (moving) tip, the point at `length_m` of the
+    /// reference segment: the combined mass deforms by the same affine map, so the hydrostat's
+    /// inertia rule ([`crate::soft`]) holds with the combined axial second moment about the new
+    /// centre of mass, `J_a + m(a − a')² + m_p(L − a')²` (the prey on the axis adds no radial
+    /// moment). The parameter file cannot state that moment, so the loaded model's axial data
+    /// are set directly; its `params` give the combined mass and centre of mass.
     fn loaded_model(&self, model: &Model, spec: &EpisodeSpec) -> Result<Option<Arc<Model>>, Error> {
         if !matches!(self.cfg.task, Task::Capture(_)) {
             return Ok(None);
@@ -821,6 +885,21 @@ impl EnvBatch {
         }
         let mut p = model.params.clone();
         p.name = format!("{} carrying a {mp} kg prey", p.name);
+        let last = p.segments.len() - 1;
+        if let Some((soft, j)) = model.soft.as_ref().and_then(|s| s.index[last].map(|j| (s, j))) {
+            let seg = &mut p.segments[last];
+            let (m, l, ca) = (seg.mass_kg, seg.length_m, seg.com_along_m);
+            let mt = m + mp;
+            let na = (m * ca + mp * l) / mt;
+            seg.mass_kg = mt;
+            seg.com_along_m = na;
+            let mut loaded = Model::new(p)?;
+            let ax = &mut loaded.soft.as_mut().expect("the same soft segments").axial[j];
+            let base = &soft.axial[j];
+            ax.j_axial_kg_m2 = base.j_axial_kg_m2 + m * (ca - na).powi(2) + mp * (l - na).powi(2);
+            ax.j_radial_kg_m2 = base.j_radial_kg_m2;
+            return Ok(Some(Arc::new(loaded)));
+        }
         let seg = p.segments.last_mut().expect("a chain has segments");
         let (m, l, ca, cp) = (seg.mass_kg, seg.length_m, seg.com_along_m, seg.com_perp_m);
         let i_com = seg.inertia_about_com_kg_m2();
@@ -859,7 +938,15 @@ impl EnvBatch {
             let zeros = vec![0.0; n];
             let mut scale = 1.0;
             for _ in 0..=20 {
-                model.chain.kinematics(&y[..n], &zeros, &mut kin);
+                match &model.soft {
+                    // At the initial lengths, at rest (the rates do not move the capsules).
+                    Some(soft) => {
+                        let l0 = 2 * n + model.n_muscles();
+                        let len = &y[l0..l0 + soft.len()];
+                        soft.kinematics(&model.chain, &y[..n], &zeros, len, &zeros[..soft.len()], &mut kin);
+                    }
+                    None => model.chain.kinematics(&y[..n], &zeros, &mut kin),
+                }
                 mouth.apply(&kin, &zeros, &mut cs, &mut g);
                 if cs.bone_depth_m.iter().all(|&d| d <= 5e-5) {
                     break;
@@ -899,7 +986,10 @@ impl EnvBatch {
         // The resting tongue tip (where a caught prey is brought) of this episode's plant.
         let n = model.n_segments();
         let y0 = model.initial_state();
-        model.chain.kinematics(&y0[..n], &y0[n..2 * n], &mut slot.obs_scratch.kin);
+        if model.state_len() != slot.model.state_len() {
+            slot.obs_scratch = model.scratch();
+        }
+        state_kinematics(&model, &y0, &mut slot.obs_scratch.kin);
         let home = slot.obs_scratch.kin.joint_m[n];
         slot.home_m = [home.x, home.y];
         slot.prey = state.prey;
@@ -911,7 +1001,8 @@ impl EnvBatch {
         slot.model_loaded = loaded;
         if model.state_len() != slot.model.state_len() {
             slot.stepper = Stepper::new(&model);
-            slot.obs_scratch = model.scratch();
+            let nc = model.n_coordinates();
+            (slot.mass_a, slot.mass_b, slot.rhs) = (vec![0.0; nc * nc], vec![0.0; nc * nc], vec![0.0; nc]);
         }
         slot.muscle_of_action = action_muscles(&model).expect("checked for the base models");
         slot.model = model;
@@ -969,6 +1060,23 @@ impl EnvBatch {
             return Err(InputError::new("state", format!("y[{j}] is {}; must be finite", state.y[j])).into());
         }
         self.check_speeds(&state.y, model.n_segments())?;
+        if model.soft.is_some() {
+            let l0 = 2 * model.n_segments() + model.n_muscles();
+            if let Some(j) = state.y[l0..l0 + model.n_soft()].iter().position(|&l| l <= 0.0) {
+                return Err(InputError::new(
+                    "state",
+                    format!("soft segment {j} length {} m is not positive", state.y[l0 + j]),
+                )
+                .into());
+            }
+            if let Some((j, l)) = beyond_length_bound(&model, &state.y) {
+                return Err(InputError::new(
+                    "state",
+                    format!("soft segment {j} length {l} m exceeds {SOFT_LENGTH_BOUND} × its max_length_m"),
+                )
+                .into());
+            }
+        }
         let per_step = self.cfg.n_substeps as u64;
         if state.k != state.step as u64 * per_step {
             return Err(InputError::new(
@@ -1102,7 +1210,7 @@ impl EnvBatch {
         let model = &slot.model;
         let n = model.n_segments();
         let s = &mut slot.obs_scratch;
-        model.chain.kinematics(&slot.y[..n], &slot.y[n..2 * n], &mut s.kin);
+        state_kinematics(model, &slot.y, &mut s.kin);
         let k = &s.kin;
         let joint_xy_m = k.joint_m.iter().map(|p| [p.x, p.y]).collect();
         // The hyoid's offset at the plant's current time moves its muscle's origin.
@@ -1147,8 +1255,9 @@ impl EnvBatch {
                     .collect()
             })
             .collect();
-        let activation = slot.y[2 * n..].to_vec();
-        Geometry { joint_xy_m, muscle_paths, activation }
+        let activation = slot.y[2 * n..2 * n + model.n_muscles()].to_vec();
+        let segment_thinning = if model.soft.is_some() { k.thinning.clone() } else { vec![] };
+        Geometry { joint_xy_m, muscle_paths, activation, segment_thinning }
     }
 }
 
@@ -1184,7 +1293,7 @@ fn step_slot(cfg: &EnvConfig, refs: &[Arc<Reference>], slot: &mut Slot, act: &[f
         cfg.n_substeps,
         cfg.max_speed_rad_s,
     );
-    let diverged = advanced.is_err();
+    let diverged = advanced.is_err() || beyond_length_bound(&slot.model, &slot.y).is_some();
     if diverged {
         // Never hand out a broken state: go back to the last good one and end the episode.
         slot.y.copy_from_slice(&slot.y_prev);
@@ -1314,20 +1423,8 @@ fn update_prey(cfg: &EnvConfig, c: &CaptureTask, slot: &mut Slot) -> (f64, bool)
     let n = slot.model.n_segments();
     let mp = slot.spec.prey_mass_kg;
     let g = slot.model.chain.gravity_m_s2;
-    let kin = &mut slot.obs_scratch.kin;
-    slot.model.chain.kinematics(&slot.y[..n], &slot.y[n..2 * n], kin);
-    let tip = kin.joint_m[n];
-    // Tip velocity and acceleration: Σ_k ω_k·perp(ℓ_k) and Σ_k [α_k·perp(ℓ_k) − ω_k²·ℓ_k], with
-    // ℓ_k = p_{k+1} − p_k, ω_k and α_k the absolute angular velocity and acceleration.
-    let du = &slot.stepper.last_derivative()[n..2 * n];
-    let (mut v_tip, mut a_tip) = (nalgebra::Vector2::zeros(), nalgebra::Vector2::zeros());
-    let mut alpha = 0.0;
-    for (k, (&w, &duk)) in kin.omega_rad_s[..n].iter().zip(du).enumerate() {
-        let l = kin.joint_m[k + 1] - kin.joint_m[k];
-        alpha += duk;
-        v_tip += crate::chain::perp(l) * w;
-        a_tip += crate::chain::perp(l) * alpha - l * (w * w);
-    }
+    let (tip, v_tip, a_tip) =
+        tip_motion(&slot.model, &slot.y, slot.stepper.last_derivative(), &mut slot.obs_scratch.kin);
     let mut holding = 0.0;
     let mut newly = false;
     if slot.prey.adhered {
@@ -1351,20 +1448,12 @@ fn update_prey(cfg: &EnvConfig, c: &CaptureTask, slot: &mut Slot) -> (f64, bool)
             slot.prey.near_after_tear = false;
         } else if !slot.prey.near_after_tear {
             if let Some(loaded) = slot.model_loaded.clone() {
-                // Perfectly inelastic capture: generalized momentum is conserved,
-                // u' = M_loaded⁻¹ (M_free·u + m·Jᵀ·v_prey), J the tip's Jacobian.
                 let vp = nalgebra::Vector2::new(v[0], v[1]);
-                let (q, u) = (&slot.y[..n], &slot.y[n..2 * n]);
-                slot.model_free.chain.mass_matrix(kin, &mut slot.mass_a);
-                for r in 0..n {
-                    let mu: f64 = (0..n).map(|s| slot.mass_a[r * n + s] * u[s]).sum();
-                    slot.rhs[r] = mu + mp * crate::chain::cross(tip - kin.joint_m[r], vp);
-                }
-                let kin2 = &mut slot.stepper.scratch().kin;
-                loaded.chain.kinematics(q, u, kin2);
-                loaded.chain.mass_matrix(kin2, &mut slot.mass_b);
-                if crate::linalg::cholesky_solve_in_place(&mut slot.mass_b, &mut slot.rhs, n) {
-                    slot.y[n..2 * n].copy_from_slice(&slot.rhs);
+                let caught = match &slot.model_free.soft {
+                    None => capture_rigid(slot, &loaded, n, mp, tip, vp),
+                    Some(_) => capture_soft(slot, &loaded, mp, tip, vp),
+                };
+                if caught {
                     slot.model = loaded;
                     slot.prey.adhered = true;
                     slot.prey.xy_m = [tip.x, tip.y];
@@ -1376,6 +1465,119 @@ fn update_prey(cfg: &EnvConfig, c: &CaptureTask, slot: &mut Slot) -> (f64, bool)
         }
     }
     (holding, newly)
+}
+
+/// The tongue tip's position, velocity and acceleration at state `y` of `model`, whose
+/// derivative is `dy`; leaves the state's kinematics in `kin`.
+fn tip_motion(
+    model: &Model,
+    y: &[f64],
+    dy: &[f64],
+    kin: &mut Kinematics,
+) -> (nalgebra::Vector2<f64>, nalgebra::Vector2<f64>, nalgebra::Vector2<f64>) {
+    let n = model.n_segments();
+    let (mut v_tip, mut a_tip) = (nalgebra::Vector2::zeros(), nalgebra::Vector2::zeros());
+    let mut alpha = 0.0;
+    match &model.soft {
+        None => {
+            model.chain.kinematics(&y[..n], &y[n..2 * n], kin);
+            // Tip velocity and acceleration: Σ_k ω_k·perp(ℓ_k) and Σ_k [α_k·perp(ℓ_k) − ω_k²·ℓ_k],
+            // with ℓ_k = p_{k+1} − p_k, ω_k and α_k the absolute angular velocity and acceleration.
+            let du = &dy[n..2 * n];
+            for (k, (&w, &duk)) in kin.omega_rad_s[..n].iter().zip(du).enumerate() {
+                let l = kin.joint_m[k + 1] - kin.joint_m[k];
+                alpha += duk;
+                v_tip += crate::chain::perp(l) * w;
+                a_tip += crate::chain::perp(l) * alpha - l * (w * w);
+            }
+        }
+        Some(soft) => {
+            state_kinematics(model, y, kin);
+            // With ℓ_k = len_k·e_k: d/dt ℓ_k = v_k e_k + ω_k perp(ℓ_k), and
+            // d²/dt² ℓ_k = a_k e_k + 2 v_k ω_k perp(e_k) + α_k perp(ℓ_k) − ω_k² ℓ_k, with v_k and
+            // a_k the length's rate and acceleration (zero for a rigid segment).
+            let (l0, ns) = (2 * n + model.n_muscles(), soft.len());
+            for k in 0..n {
+                let l = kin.joint_m[k + 1] - kin.joint_m[k];
+                let e = nalgebra::Vector2::new(kin.cos[k], kin.sin[k]);
+                let (w, v) = (kin.omega_rad_s[k], kin.length_rate_m_s[k]);
+                let acc = soft.index[k].map_or(0.0, |j| dy[l0 + ns + j]);
+                alpha += dy[n + k];
+                v_tip += crate::chain::perp(l) * w + e * v;
+                a_tip += crate::chain::perp(l) * alpha - l * (w * w) + crate::chain::perp(e) * (2.0 * v * w) + e * acc;
+            }
+        }
+    }
+    (kin.joint_m[n], v_tip, a_tip)
+}
+
+/// Perfectly inelastic capture on a rigid chain: generalized momentum is conserved,
+/// u' = M_loaded⁻¹ (M_free·u + m·Jᵀ·v_prey), J the tip's Jacobian. Needs the free plant's
+/// kinematics of the state in `slot.obs_scratch`; false (nothing changed) if the solve fails.
+fn capture_rigid(
+    slot: &mut Slot,
+    loaded: &Model,
+    n: usize,
+    mp: f64,
+    tip: nalgebra::Vector2<f64>,
+    vp: nalgebra::Vector2<f64>,
+) -> bool {
+    let kin = &slot.obs_scratch.kin;
+    let (q, u) = (&slot.y[..n], &slot.y[n..2 * n]);
+    slot.model_free.chain.mass_matrix(kin, &mut slot.mass_a);
+    for r in 0..n {
+        let mu: f64 = (0..n).map(|s| slot.mass_a[r * n + s] * u[s]).sum();
+        slot.rhs[r] = mu + mp * crate::chain::cross(tip - kin.joint_m[r], vp);
+    }
+    let kin2 = &mut slot.stepper.scratch().kin;
+    loaded.chain.kinematics(q, u, kin2);
+    loaded.chain.mass_matrix(kin2, &mut slot.mass_b);
+    if crate::linalg::cholesky_solve_in_place(&mut slot.mass_b, &mut slot.rhs, n) {
+        slot.y[n..2 * n].copy_from_slice(&slot.rhs);
+        true
+    } else {
+        false
+    }
+}
+
+/// [`capture_rigid`] on a chain with soft segments: the speeds are the joint rates and the
+/// length rates, and the tip's Jacobian column of a length is its segment's axis (every soft
+/// segment lies between the jaw joint and the tip).
+fn capture_soft(
+    slot: &mut Slot,
+    loaded: &Model,
+    mp: f64,
+    tip: nalgebra::Vector2<f64>,
+    vp: nalgebra::Vector2<f64>,
+) -> bool {
+    let free = slot.model_free.clone();
+    let soft = free.soft.as_ref().expect("a soft plant");
+    let (n, ns) = (free.n_segments(), soft.len());
+    let (l0, nc) = (2 * n + free.n_muscles(), n + ns);
+    let kin = &slot.obs_scratch.kin;
+    let y = &slot.y;
+    let speed = |i: usize| if i < n { y[n + i] } else { y[l0 + ns + i - n] };
+    soft.mass_matrix(&free.chain, kin, &mut slot.mass_a);
+    for r in 0..nc {
+        let mu: f64 = (0..nc).map(|s| slot.mass_a[r * nc + s] * speed(s)).sum();
+        let jt = if r < n {
+            crate::chain::cross(tip - kin.joint_m[r], vp)
+        } else {
+            let k = soft.axial[r - n].segment;
+            nalgebra::Vector2::new(kin.cos[k], kin.sin[k]).dot(&vp)
+        };
+        slot.rhs[r] = mu + mp * jt;
+    }
+    let kin2 = &mut slot.stepper.scratch().kin;
+    state_kinematics(loaded, &slot.y, kin2);
+    loaded.soft.as_ref().expect("a soft plant").mass_matrix(&loaded.chain, kin2, &mut slot.mass_b);
+    if crate::linalg::cholesky_solve_in_place(&mut slot.mass_b, &mut slot.rhs, nc) {
+        slot.y[n..2 * n].copy_from_slice(&slot.rhs[..n]);
+        slot.y[l0 + ns..l0 + 2 * ns].copy_from_slice(&slot.rhs[n..nc]);
+        true
+    } else {
+        false
+    }
 }
 
 /// The observation of `slot` at its current state; leaves the state's kinematics in
@@ -1445,6 +1647,12 @@ fn write_observation(cfg: &EnvConfig, refs: &[Arc<Reference>], slot: &mut Slot, 
             put(py - tip.y);
             put(if slot.prey.adhered { 1.0 } else { 0.0 });
             put(phase);
+        }
+    }
+    if let Some(soft) = &model.soft {
+        let l0 = 2 * n + model.n_muscles();
+        for &v in &slot.y[l0..l0 + 2 * soft.len()] {
+            put(v);
         }
     }
 }
@@ -1665,6 +1873,286 @@ mod tests {
         for a in &seq_a {
             step(&mut b, &mut bf, &[0.3, -0.2, -0.9]);
             assert_eq!(&bf.obs, a);
+        }
+    }
+
+    // -- plants with soft segments ------------------------------------------------------------
+
+    fn soft() -> Model {
+        Model::preset("litoria-caerulea-soft").unwrap()
+    }
+
+    fn capture_cfg() -> EnvConfig {
+        let prey = PreyTask {
+            distance_weight: 1.0,
+            success_bonus: 10.0,
+            effort_weight: 0.01,
+            torque_weight: 0.01,
+            contact_radius_m: 0.0015,
+            episode_steps: 200,
+            start_time_s: 0.0,
+            prey_box_m: [0.0, 0.03, -0.02, 0.01],
+        };
+        EnvConfig {
+            task: Task::Capture(CaptureTask {
+                prey,
+                adhesion_bonus: 1.0,
+                pull_off_force_n: 0.4,
+                closed_gape_rad: 0.05,
+            }),
+            ..track_cfg()
+        }
+    }
+
+    /// Tongue-tip position of a soft plant's state computed from the angles and lengths alone.
+    fn tip_of(model: &Model, y: &[f64]) -> [f64; 2] {
+        let n = model.n_segments();
+        let soft = model.soft.as_ref().unwrap();
+        let l0 = 2 * n + model.n_muscles();
+        let (mut th, mut p) = (0.0, [0.0, 0.0]);
+        for k in 0..n {
+            th += y[k];
+            let l = soft.index[k].map_or(model.chain.segments[k].length_m, |j| y[l0 + j]);
+            p = [p[0] + l * th.cos(), p[1] + l * th.sin()];
+        }
+        p
+    }
+
+    #[test]
+    fn a_soft_plant_observes_its_lengths_and_rates_and_its_stretched_tip() {
+        let model = soft();
+        let rigid = Model::preset("litoria-caerulea").unwrap();
+        let mut b = EnvBatch::new(capture_cfg(), vec![model.clone()], vec![], 1, None).unwrap();
+        let br = EnvBatch::new(capture_cfg(), vec![rigid], vec![], 1, None).unwrap();
+        assert_eq!(b.obs_len(), br.obs_len() + 6);
+        let layout = b.obs_layout();
+        let names: Vec<&str> = layout[br.obs_len()..].iter().map(|e| e.0.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "length_tongue1",
+                "length_tongue2",
+                "length_tongue3",
+                "length_rate_tongue1",
+                "length_rate_tongue2",
+                "length_rate_tongue3"
+            ]
+        );
+        assert_eq!(layout[br.obs_len()].3, 2.0 * 0.006);
+        let mut bf = bufs(&b);
+        let mut sp = spec();
+        sp.prey_xy_m = [0.02, -0.005];
+        sp.prey_mass_kg = 1e-4;
+        b.reset(0, sp, &mut bf.obs).unwrap();
+        // Stretch the tongue by 30 % and set the lengths moving: the tip follows the lengths.
+        let mut st = b.get_state(0).unwrap();
+        let l0 = 2 * 4 + 2;
+        for j in 0..3 {
+            st.y[l0 + j] *= 1.3;
+            st.y[l0 + 3 + j] = 0.01 * (j as f64 + 1.0);
+        }
+        st.y[1] = 0.3 - std::f64::consts::PI; // tongue pointing forward out of the mouth
+        b.set_state(0, st.clone(), &mut bf.obs).unwrap();
+        let d = b.obs_len();
+        for j in 0..6 {
+            assert_eq!(bf.obs[d - 6 + j], st.y[l0 + j] as f32);
+        }
+        let tip = tip_of(&model, &st.y);
+        let ti = layout.iter().position(|e| e.0 == "tongue_tip_x").unwrap();
+        assert!((bf.obs[ti] as f64 - tip[0]).abs() < 1e-7 && (bf.obs[ti + 1] as f64 - tip[1]).abs() < 1e-7);
+        for (j, e) in layout.iter().enumerate() {
+            assert!(bf.obs[j] >= e.2 as f32 && bf.obs[j] <= e.3 as f32, "{} = {}", e.0, bf.obs[j]);
+        }
+        // The thinned segments are in the geometry.
+        let g = b.geometry(0);
+        assert_eq!(g.segment_thinning[1], 1.0 / 1.3f64.sqrt());
+        assert!((g.joint_xy_m[4][0] - tip[0]).abs() < 1e-15 && (g.joint_xy_m[4][1] - tip[1]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_batch_refuses_soft_and_rigid_plants_together() {
+        let rigid = Model::preset("litoria-caerulea").unwrap();
+        let err = EnvBatch::new(capture_cfg(), vec![soft(), rigid], vec![], 1, None).err().unwrap();
+        assert!(err.to_string().contains("soft ones alike"), "{err}");
+    }
+
+    #[test]
+    fn soft_held_raw_inputs_reproduce_simulate_bit_for_bit() {
+        let model = soft();
+        let mut cfg = track_cfg();
+        cfg.action_mode = ActionMode::Raw;
+        let mut b = EnvBatch::new(cfg, vec![model.clone()], vec![reference(50)], 1, None).unwrap();
+        let mut bf = bufs(&b);
+        b.reset(0, spec(), &mut bf.obs).unwrap();
+        let (tau, c) = (-4.0e-5, [0.3, 0.02]);
+        for _ in 0..50 {
+            step(&mut b, &mut bf, &[tau as f32, c[0] as f32, c[1] as f32]);
+        }
+        let mut ol = OpenLoop::silent(2);
+        ol.set_pulses(&[PulseParams {
+            onset_s: -1.0,
+            torque_n_m: tau as f32 as f64,
+            duration_s: None,
+            until_closed: false,
+        }]);
+        ol.excitation = c.iter().map(|&v| ExcitationSource::Constant(v as f32 as f64)).collect();
+        let mut opts = SimOptions::new(-0.01, 0.05);
+        opts.output_rate_hz = 20.0;
+        let traj = simulate(&model, &mut ol, &model.initial_state(), &opts).unwrap();
+        let st = b.get_state(0).unwrap();
+        let last = traj.len() - 1;
+        assert_eq!(traj.row(&traj.q, last), &st.y[..4]);
+        assert_eq!(traj.row(&traj.soft_length_m, last), &st.y[10..13]);
+        assert!(bf.info[12] == 0.0 && bf.trunc[0]);
+        let total: f64 = st.y[10..13].iter().sum();
+        assert!((total - 0.014).abs() > 1e-4, "the tongue changed length: {total}");
+    }
+
+    #[test]
+    fn a_soft_segment_beyond_its_length_bound_diverges_and_is_restored() {
+        let mut b = EnvBatch::new(track_cfg(), vec![soft()], vec![reference(20)], 1, None).unwrap();
+        let mut bf = bufs(&b);
+        b.reset(0, spec(), &mut bf.obs).unwrap();
+        let mut st = b.get_state(0).unwrap();
+        st.y[12] = 0.0074;
+        st.y[15] = 80.0; // m/s: through the stop and past twice max_length_m within the step
+        b.set_state(0, st.clone(), &mut bf.obs).unwrap();
+        step(&mut b, &mut bf, &[0.0, -1.0, -1.0]);
+        assert!(bf.term[0] && bf.info[12] == 1.0);
+        assert_eq!(b.get_state(0).unwrap().y, st.y);
+        let layout = b.obs_layout();
+        for (j, e) in layout.iter().enumerate() {
+            assert!(bf.obs[j] >= e.2 as f32 && bf.obs[j] <= e.3 as f32, "{} = {}", e.0, bf.obs[j]);
+        }
+        // A snapshot beyond the bound, or with a non-positive length, is refused.
+        for (v, what) in [(0.0151, "exceeds"), (0.0, "not positive")] {
+            let mut bad = st.clone();
+            bad.y[12] = v;
+            let e = b.set_state(0, bad, &mut bf.obs).unwrap_err();
+            assert!(e.to_string().contains(what), "{e}");
+        }
+    }
+
+    /// A soft plant's state with everything moving (tongue out of the mouth, stretched).
+    fn moving_soft_state(model: &Model) -> Vec<f64> {
+        let mut y = model.initial_state();
+        y[..4].copy_from_slice(&[-0.6, 0.4 - std::f64::consts::PI, 0.2, -0.1]);
+        y[4..8].copy_from_slice(&[-20.0, 60.0, 15.0, -30.0]);
+        y[10..13].copy_from_slice(&[0.0045, 0.0062, 0.0058]);
+        y[13..16].copy_from_slice(&[0.3, -0.2, 0.5]);
+        y
+    }
+
+    #[test]
+    fn the_loaded_soft_tip_carries_the_prey_as_a_point_mass() {
+        // Kinetic energy with the prey on the pad = the free plant's + ½ m_p |v_tip|², the
+        // tip velocity from central differences of the tip along the motion.
+        let model = soft();
+        let b = EnvBatch::new(capture_cfg(), vec![model.clone()], vec![], 1, None).unwrap();
+        let mp = 2e-4;
+        let mut sp = spec();
+        sp.prey_mass_kg = mp;
+        let loaded = b.loaded_model(&model, &sp).unwrap().unwrap();
+        let y = moving_soft_state(&model);
+        let (q, u) = ([&y[..4], &y[10..13]].concat(), [&y[4..8], &y[13..16]].concat());
+        let ke = |md: &Model| {
+            let mut s = md.scratch();
+            md.coordinate_kinematics(&q, &u, &mut s);
+            md.kinetic_energy_j(&s)
+        };
+        let h = 1e-7;
+        let shifted = |sign: f64| {
+            let mut z = y.clone();
+            for i in 0..4 {
+                z[i] += sign * h * y[4 + i];
+            }
+            for j in 0..3 {
+                z[10 + j] += sign * h * y[13 + j];
+            }
+            tip_of(&model, &z)
+        };
+        let (p, m) = (shifted(1.0), shifted(-1.0));
+        let v2 = ((p[0] - m[0]) / (2.0 * h)).powi(2) + ((p[1] - m[1]) / (2.0 * h)).powi(2);
+        let want = ke(&model) + 0.5 * mp * v2;
+        assert!((ke(&loaded) - want).abs() < 1e-8 * want, "{} vs {want}", ke(&loaded));
+    }
+
+    #[test]
+    fn soft_tip_motion_and_capture_conserve_what_they_must() {
+        let model = soft();
+        let mut b = EnvBatch::new(capture_cfg(), vec![model.clone()], vec![], 1, None).unwrap();
+        let mut bf = bufs(&b);
+        let mp = 2e-4;
+        let mut sp = spec();
+        sp.prey_xy_m = [0.02, -0.005];
+        sp.prey_mass_kg = mp;
+        b.reset(0, sp.clone(), &mut bf.obs).unwrap();
+        let y = moving_soft_state(&model);
+        let mut st = b.get_state(0).unwrap();
+        st.y = y.clone();
+        b.set_state(0, st, &mut bf.obs).unwrap();
+        // Tip velocity and acceleration against central differences along the derivative.
+        let slot = &mut b.slots[0];
+        let mut dy = vec![0.0; y.len()];
+        let mut s = model.scratch();
+        model.derivative(0.0, &y, &slot.held, &mut s, &mut dy);
+        let (tip, v_tip, a_tip) = tip_motion(&model, &y, &dy, &mut slot.obs_scratch.kin);
+        let want = tip_of(&model, &y);
+        assert!((tip.x - want[0]).abs() < 1e-15 && (tip.y - want[1]).abs() < 1e-15);
+        let h = 1e-7;
+        let along = |sign: f64| -> Vec<f64> { y.iter().zip(&dy).map(|(a, d)| a + sign * h * d).collect() };
+        let (p1, m1) = (tip_of(&model, &along(1.0)), tip_of(&model, &along(-1.0)));
+        let v_fd = nalgebra::Vector2::new((p1[0] - m1[0]) / (2.0 * h), (p1[1] - m1[1]) / (2.0 * h));
+        assert!((v_tip - v_fd).norm() < 1e-6 * v_tip.norm(), "{v_tip:?} vs {v_fd:?}");
+        // The acceleration: the velocity (which depends only on the state) along the derivative.
+        let mut kin = model.scratch().kin;
+        let v1 = tip_motion(&model, &along(1.0), &dy, &mut kin).1;
+        let v0 = tip_motion(&model, &along(-1.0), &dy, &mut kin).1;
+        let a_fd = (v1 - v0) / (2.0 * h);
+        assert!((a_tip - a_fd).norm() < 1e-5 * a_tip.norm(), "{a_tip:?} vs {a_fd:?}");
+        // Capture needs the free plant's kinematics of the state in the slot's scratch.
+        tip_motion(&model, &slot.y, &dy, &mut slot.obs_scratch.kin);
+        // Capture: angular momentum about the jaw joint (chain + prey) is conserved.
+        let loaded = slot.model_loaded.clone().unwrap();
+        let vp = nalgebra::Vector2::new(-0.3, 0.2);
+        let h_of = |md: &Model, y: &[f64]| {
+            let mut s = md.scratch();
+            let q = [&y[..4], &y[10..13]].concat();
+            let u = [&y[4..8], &y[13..16]].concat();
+            md.coordinate_kinematics(&q, &u, &mut s);
+            md.angular_momentum_about_jaw_joint(&s)
+        };
+        let before = h_of(&model, &slot.y) + mp * crate::chain::cross(tip, vp);
+        assert!(capture_soft(slot, &loaded, mp, tip, vp));
+        let after = h_of(&loaded, &slot.y);
+        assert!((after - before).abs() < 1e-10 * before.abs(), "{before} -> {after}");
+    }
+
+    #[test]
+    fn a_soft_capture_episode_runs_finite_and_within_its_bounds() {
+        let mut b = EnvBatch::new(capture_cfg(), vec![soft()], vec![], 2, None).unwrap();
+        let mut bf = bufs(&b);
+        let d = b.obs_len();
+        let layout = b.obs_layout();
+        for i in 0..2 {
+            let mut sp = spec();
+            sp.prey_xy_m = [0.024, -0.004 * i as f64];
+            sp.prey_mass_kg = 1e-4;
+            sp.segment_mass = vec![1.0, 1.1, 0.9, 1.05];
+            sp.q_offset_rad = vec![-0.02, 0.01, 0.0, 0.02];
+            b.reset(i, sp, &mut bf.obs[i * d..(i + 1) * d]).unwrap();
+        }
+        for k in 0..200 {
+            let phase = if k < 60 { [-1.0f32, 0.6, -1.0] } else { [1.0, -1.0, -0.8] };
+            let acts: Vec<f32> = (0..2).flat_map(|_| phase).collect();
+            step(&mut b, &mut bf, &acts);
+            for (j, v) in bf.obs.iter().enumerate() {
+                let e = &layout[j % d];
+                assert!(v.is_finite() && *v >= e.2 as f32 && *v <= e.3 as f32, "{} = {v}", e.0);
+            }
+            if bf.term.iter().chain(&bf.trunc).all(|&t| t) {
+                break;
+            }
         }
     }
 }
