@@ -14,7 +14,9 @@ the point of the outline nearest each one. It tests the same pairs as the core's
 to it), so a capsule shown touching is one whose Hunt–Crossley depth is positive. This is for
 drawing only: the forces themselves come from the core (``SimulationResult.contact_force_n``).
 Plants without bones (``mallett-2001``) give an empty :class:`Bones`, and every picture of them
-stays as it was.
+stays as it was. A soft segment thins as it stretches (radius ``r/√stretch`` at constant volume,
+as in the core's contact model): :meth:`Bones.contacts` and :meth:`Bones.scene` take the
+per-segment factor as ``thinning``.
 """
 
 from __future__ import annotations
@@ -134,42 +136,54 @@ class Bones:
             out.append(j[body] + pts @ np.array([[c, s], [-s, c]]))
         return out
 
-    def contacts(self, joint_xy: Any, world: Optional[Sequence[np.ndarray]] = None) -> List[List[Tuple[float, np.ndarray]]]:
+    def radii_at(self, thinning: Optional[Sequence[float]] = None) -> Tuple[Optional[float], ...]:
+        """Per segment, its capsule radius (m) with the segment's ``thinning`` factor applied
+        (None: the radii as given)."""
+        if thinning is None:
+            return self.radii
+        return tuple(None if r is None else float(r) * float(f) for r, f in zip(self.radii, thinning))
+
+    def contacts(self, joint_xy: Any, world: Optional[Sequence[np.ndarray]] = None,
+                 thinning: Optional[Sequence[float]] = None) -> List[List[Tuple[float, np.ndarray]]]:
         """Per bone, ``(depth_m, point)`` of every capsule touching it (depth > 0), point = the
-        nearest point of the outline; ``world`` = :meth:`world` of the same posture if at hand."""
+        nearest point of the outline; ``world`` = :meth:`world` of the same posture if at hand;
+        ``thinning``: per segment, the radius factor of a soft segment (:meth:`radii_at`)."""
         j = np.asarray(joint_xy, dtype=float)
         polys = self.world(j) if world is None else world
+        radii = self.radii_at(thinning)
         out: List[List[Tuple[float, np.ndarray]]] = []
         for poly, pair in zip(polys, self.pairs):
             hits = []
             for i in pair:
-                depth, pt = capsule_contact(poly, j[i], j[i + 1], float(self.radii[i]))  # type: ignore[arg-type]
+                depth, pt = capsule_contact(poly, j[i], j[i + 1], float(radii[i]))  # type: ignore[arg-type]
                 if depth > 0.0:
                     hits.append((depth, pt))
             out.append(hits)
         return out
 
-    def scene(self, joint_xy: Any, in_contact: Optional[Sequence[bool]] = None) -> dict:
+    def scene(self, joint_xy: Any, in_contact: Optional[Sequence[bool]] = None,
+              thinning: Optional[Sequence[float]] = None) -> dict:
         """The ``draw_frame`` scene keys of the bones at one posture (empty without bones).
 
         ``in_contact`` (per bone; e.g. ``contact_force_n > 0`` of a result) decides which bones
         are drawn touched; without it the geometric test of :meth:`contacts` does. Either way the
-        markers sit at the outline points nearest the touching capsules.
+        markers sit at the outline points nearest the touching capsules. ``thinning`` (per
+        segment, a soft segment's radius factor) thins the capsules, ``capsule_radius_m`` included.
         """
         if not self.names:
             return {}
         j = np.asarray(joint_xy, dtype=float)
         polys = self.world(j)
-        hits = self.contacts(j, polys)
+        hits = self.contacts(j, polys, thinning)
         if in_contact is not None:
             # a force without a geometric hit (a depth below rounding) still marks its bone, at
             # the outline point nearest its deepest capsule
-            hits = [(h or self._deepest(poly, j, pair)) if on else []
+            hits = [(h or self._deepest(poly, j, pair, thinning)) if on else []
                     for h, on, poly, pair in zip(hits, in_contact, polys, self.pairs)]
         return {
             "bone_outlines_m": [p.tolist() for p in polys],
             "bone_contacts_m": [[tuple(pt.tolist()) for _, pt in h] for h in hits],
-            "capsule_radius_m": [r for r in self.radii[1:]],
+            "capsule_radius_m": [r for r in self.radii_at(thinning)[1:]],
             "eye_xy_m": self.eye_xy_m(),
         }
 
@@ -188,9 +202,11 @@ class Bones:
                 where = (float(((x + xn) * cr).sum() / (6 * area)), float(((y + yn) * cr).sum() / (6 * area)))
         return where
 
-    def _deepest(self, poly: np.ndarray, j: np.ndarray, pair: Sequence[int]) -> List[Tuple[float, np.ndarray]]:
+    def _deepest(self, poly: np.ndarray, j: np.ndarray, pair: Sequence[int],
+                 thinning: Optional[Sequence[float]] = None) -> List[Tuple[float, np.ndarray]]:
         """``[(depth, point)]`` of the capsule of ``pair`` deepest into ``poly`` (none: [])."""
-        found = [capsule_contact(poly, j[i], j[i + 1], float(self.radii[i])) for i in pair]  # type: ignore[arg-type]
+        radii = self.radii_at(thinning)
+        found = [capsule_contact(poly, j[i], j[i + 1], float(radii[i])) for i in pair]  # type: ignore[arg-type]
         return [max(found, key=lambda f: f[0])] if found else []
 
 

@@ -9,6 +9,11 @@ as capsules of its own radius, and a bone whose contact force is > 0
 (``SimulationResult.contact_force_n``) outlined in teal with a dot where the tongue touches it. Rendering uses matplotlib's Agg backend and its
 Pillow writer (no display). GIFs stay small: 320×240 pixels and at most 80 frames by default.
 
+A soft tongue (a plant with axial coordinates, whose result has ``soft_length_m``) is drawn at
+its current segment lengths (the joints move with them, and so do the muscles' attachment points
+on a stretched segment), each capsule thinned to ``r/√stretch`` at constant volume
+(:func:`segment_stretch`), so the stretch and the thinning are visible.
+
 ``frogtongue animate`` is the command-line front end (default strike; a trial's points; a fitted
 strike from a ``fit.json``).
 """
@@ -25,7 +30,8 @@ from ._bones import Bones, capsule_outline
 from .errors import InputError
 from .result import SimulationResult
 
-__all__ = ["animate", "muscle_paths", "bone_scene", "frame_indices", "fit_from_json", "strike_for_trial"]
+__all__ = ["animate", "muscle_paths", "bone_scene", "segment_stretch", "frame_indices", "fit_from_json",
+           "strike_for_trial"]
 
 #: Matplotlib colours of the bones (as frogtongue.render's BONE, BONE_EDGE and CONTACT) and tongue.
 BONE_FACE, BONE_LINE, CONTACT_COLOUR, TONGUE_COLOUR = "#e8dcc0", "#968064", "#00aaaa", "#d66078"
@@ -41,8 +47,25 @@ def frame_indices(n_samples: int, max_frames: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n_samples - 1, k)).astype(int))
 
 
-def _point_xy(result: SimulationResult, seg_index: dict, body: str, point: Sequence[float]) -> np.ndarray:
-    """World (N, 2) positions of a body-fixed point over every sample."""
+def segment_stretch(result: SimulationResult, plant) -> Optional[np.ndarray]:
+    """Per sample and segment (N, n), the stretch ℓ/L of a soft segment (current length over its
+    reference ``length_m``; 1 for a rigid segment), or None for a rigid plant. The radius factor
+    of the constant-volume segment is ``1/√stretch``."""
+    if plant is None or not getattr(plant, "n_soft", 0) or "soft_length_m" not in result:
+        return None
+    names = list(plant.segment_names)
+    ref = np.array([s["length_m"] for s in plant.to_dict()["segment"]], dtype=float)
+    out = np.ones((result.n_samples, len(names)))
+    for j, name in enumerate(plant.soft_segment_names):
+        k = names.index(name)
+        out[:, k] = np.asarray(result.soft_length_m)[:, j] / ref[k]
+    return out
+
+
+def _point_xy(result: SimulationResult, seg_index: dict, body: str, point: Sequence[float],
+              stretch: Optional[np.ndarray] = None) -> np.ndarray:
+    """World (N, 2) positions of a body-fixed point over every sample (a point of a soft segment
+    sits at ``stretch·x`` along it)."""
     p = np.asarray(point, dtype=float)
     if body == "ground":
         return np.broadcast_to(p, (result.n_samples, 2)).copy()
@@ -50,7 +73,8 @@ def _point_xy(result: SimulationResult, seg_index: dict, body: str, point: Seque
     th = result.theta_rad[:, i]
     c, s = np.cos(th), np.sin(th)
     base = result.joint_xy_m[:, i, :]
-    return np.stack([base[:, 0] + c * p[0] - s * p[1], base[:, 1] + s * p[0] + c * p[1]], axis=1)
+    x = p[0] if stretch is None else p[0] * stretch[:, i]
+    return np.stack([base[:, 0] + c * x - s * p[1], base[:, 1] + s * x + c * p[1]], axis=1)
 
 
 def muscle_paths(result: SimulationResult, plant) -> dict:
@@ -62,15 +86,16 @@ def muscle_paths(result: SimulationResult, plant) -> dict:
     seg_index = {name: i for i, name in enumerate(plant.segment_names)}
     d = plant.to_dict()
     hyoid_muscle = d.get("hyoid", {}).get("muscle")
+    st = segment_stretch(result, plant)
     out = {}
     for m in d.get("muscle", []):
-        origin = _point_xy(result, seg_index, m["origin"]["body"], m["origin"]["point_m"])
+        origin = _point_xy(result, seg_index, m["origin"]["body"], m["origin"]["point_m"], st)
         if m["name"] == hyoid_muscle:  # the hyoid carries this origin (docs/model.md §7)
             origin = origin + result.hyoid_offset_m
-        vias = [(v.get("wrap"), _point_xy(result, seg_index, v["body"], v["point_m"])) for v in m.get("via", [])]
+        vias = [(v.get("wrap"), _point_xy(result, seg_index, v["body"], v["point_m"], st)) for v in m.get("via", [])]
         heads = []
         for ins in m["insertion"]:
-            end = _point_xy(result, seg_index, ins["body"], ins["point_m"])
+            end = _point_xy(result, seg_index, ins["body"], ins["point_m"], st)
             n = result.n_samples
             pts = [origin]
             prev = origin.copy()
@@ -91,13 +116,15 @@ def muscle_paths(result: SimulationResult, plant) -> dict:
     return out
 
 
-def bone_scene(result: SimulationResult, bones: Bones, i: int) -> dict:
+def bone_scene(result: SimulationResult, bones: Bones, i: int, stretch: Optional[np.ndarray] = None) -> dict:
     """The bones of sample ``i`` (:meth:`frogtongue._bones.Bones.scene`): outlines in the head frame,
     and a bone touched where its ``contact_force_n`` is > 0 (where the result has no contact
-    forces, where a capsule comes closer than its radius)."""
+    forces, where a capsule comes closer than its radius). ``stretch`` (:func:`segment_stretch`)
+    thins a soft tongue's capsules."""
     force = result.get("contact_force_n")
     on = None if force is None or np.shape(force)[1:] != (len(bones),) else np.asarray(force)[i] > 0.0
-    return bones.scene(result.joint_xy_m[i], in_contact=on)
+    thin = None if stretch is None else 1.0 / np.sqrt(stretch[i])
+    return bones.scene(result.joint_xy_m[i], in_contact=on, thinning=thin)
 
 
 def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: float = 20.0, max_frames: int = 80,
@@ -129,7 +156,8 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
     jaw_len_mm = float(np.hypot(*joints[0, 1]))
     mpaths = muscle_paths(result, plant) if (muscles and plant is not None) else {}
     bones = Bones.of(plant) if plant is not None else Bones()
-    scenes = [bone_scene(result, bones, int(i)) for i in idx] if len(bones) else []
+    stretch = segment_stretch(result, plant)
+    scenes = [bone_scene(result, bones, int(i), stretch) for i in idx] if len(bones) else []
     act = {name: result.muscle(name, "activation") for name in mpaths}
 
     obs = None
@@ -197,7 +225,10 @@ def animate(result: SimulationResult, path, *, trial=None, plant=None, fps: floa
                 edge.set_data(np.append(xy[:, 0], xy[0, 0]), np.append(xy[:, 1], xy[0, 1]))
                 edge.set_color(CONTACT_COLOUR if hits else BONE_LINE)
                 edge.set_linewidth(1.6 if hits else 0.8)
-            for (patch, r), a, b in zip(tongue_body, jp[1:-1], jp[2:]):
+            radii = sc["capsule_radius_m"]  # thinned for a soft tongue
+            for k, ((patch, r), a, b) in enumerate(zip(tongue_body, jp[1:-1], jp[2:])):
+                if stretch is not None and k < len(radii) and radii[k]:
+                    r = 1e3 * float(radii[k])
                 patch.set_xy(capsule_outline(a, b, r))
             dots = np.array([p for hits in sc["bone_contacts_m"] for p in hits]).reshape(-1, 2) * 1e3
             contact_dots.set_data(dots[:, 0], dots[:, 1])

@@ -110,13 +110,14 @@ def _strike_bones(ax, result: SimulationResult, plant: Plant, sketched: Sequence
     from matplotlib.patches import Polygon
 
     from ._bones import Bones, capsule_outline
-    from .animate import BONE_FACE, BONE_LINE, CONTACT_COLOUR, TONGUE_COLOUR, bone_scene
+    from .animate import BONE_FACE, BONE_LINE, CONTACT_COLOUR, TONGUE_COLOUR, bone_scene, segment_stretch
 
     bones = Bones.of(plant)
     if not len(bones):
         return {"bones": [], "contact_samples": 0}
     last = result.n_samples - 1
-    end = bone_scene(result, bones, last)
+    stretch = segment_stretch(result, plant)  # a soft tongue's capsules thin as they stretch
+    end = bone_scene(result, bones, last, stretch)
     for k, poly in enumerate(end["bone_outlines_m"]):
         ax.add_patch(Polygon(np.asarray(poly) * 1e3, closed=True, facecolor=BONE_FACE, edgecolor=BONE_LINE, lw=0.8,
                              zorder=0.5, label="bone (last sample)" if k == 0 else None))
@@ -127,14 +128,15 @@ def _strike_bones(ax, result: SimulationResult, plant: Plant, sketched: Sequence
                 ax.plot(xy[:, 0], xy[:, 1], color=BONE_LINE, lw=0.5, alpha=0.5, zorder=0.6)
     # the tongue at the last sample as the capsules the contact model uses
     jp = result.joint_xy_m[last]
+    radii = bones.radii if stretch is None else bones.radii_at(1.0 / np.sqrt(stretch[last]))
     for k, (a, b) in enumerate(zip(jp[1:-1], jp[2:]), start=1):
-        r = bones.radii[k] if k < len(bones.radii) else None
+        r = radii[k] if k < len(radii) else None
         if r:
             ax.add_patch(Polygon(capsule_outline(a, b, r) * 1e3, closed=True, facecolor=TONGUE_COLOUR, alpha=0.6,
                                  edgecolor="none", zorder=0.7, label="tongue (last sample)" if k == 1 else None))
     force = np.asarray(result.get("contact_force_n", np.zeros((result.n_samples, len(bones)))))
     touched = np.flatnonzero((force > 0.0).any(axis=1)) if force.ndim == 2 else np.array([], dtype=int)
-    pts = [p for i in touched for hits in bone_scene(result, bones, int(i))["bone_contacts_m"] for p in hits]
+    pts = [p for i in touched for hits in bone_scene(result, bones, int(i), stretch)["bone_contacts_m"] for p in hits]
     if pts:
         xy = np.asarray(pts) * 1e3
         ax.plot(xy[:, 0], xy[:, 1], ".", color=CONTACT_COLOUR, ms=3, zorder=5, label="contact (F > 0)")

@@ -13,7 +13,8 @@ touches outlined in :data:`CONTACT` (teal) with a dot at each touching point. Wi
 in the scene (``mallett-2001``) the frame is the same as before the mouth existed, byte for byte.
 
 The view is fixed in the head frame (origin at the jaw joint, +x anterior to the right, +y
-dorsal up) and scaled to the chain's reach, so frames of one episode line up for video.
+dorsal up) and scaled to the chain's reach, so frames of one episode line up for video. A soft
+tongue is drawn at its current segment lengths, each segment thinned at constant volume.
 """
 
 from __future__ import annotations
@@ -191,6 +192,10 @@ def draw_frame(scene: Mapping, width: int = 480, height: int = 360) -> np.ndarra
     ``bone_contacts_m`` (per bone, the outline points where a tongue capsule touches it; empty =
     untouched), ``capsule_radius_m`` (per tongue segment) and ``eye_xy_m``: see
     :meth:`frogtongue._bones.Bones.scene`, which makes them.
+
+    A soft plant adds ``segment_thinning`` (per segment, its radius factor 1/√stretch): the joints
+    already carry the segments' current lengths, and ``capsule_radius_m`` (made by ``Bones.scene``
+    with the same factors) or, without bones, the drawn tongue width is thinned by it.
     """
     joints = np.asarray(scene["joint_xy_m"], dtype=float)
     reach = float(scene["reach_m"])
@@ -213,8 +218,9 @@ def draw_frame(scene: Mapping, width: int = 480, height: int = 360) -> np.ndarra
     else:
         cv.capsule(joints[0], joints[1], 1.3 * unit, JAW)
         cv.circle(joints[0], 1.0 * unit, HEAD_EDGE)
-        for a, b in zip(joints[1:-1], joints[2:]):
-            cv.capsule(a, b, 1.0 * unit, TONGUE)
+        thin = scene.get("segment_thinning")
+        for k, (a, b) in enumerate(zip(joints[1:-1], joints[2:]), start=1):
+            cv.capsule(a, b, 1.0 * unit * (float(thin[k]) if thin is not None else 1.0), TONGUE)
 
     for heads, act in zip(scene["muscle_paths"], scene["activation"]):
         colour = activation_colour(act)

@@ -433,10 +433,15 @@ class BatchDriver:
         return (float(o[self._tip_cols[0]]), float(o[self._tip_cols[1]]))
 
     def scene(self, i: int) -> dict:
-        """What :func:`frogtongue.render.draw_frame` draws for env ``i``."""
+        """What :func:`frogtongue.render.draw_frame` draws for env ``i``.
+
+        A soft plant's geometry has ``segment_thinning`` (per segment, 1/√stretch): the capsules
+        are drawn thinned, and the view is scaled to :meth:`drawing_reach_m` (its observation
+        bound, twice each ``max_length_m``, would draw the frog at about half the size)."""
         s = self.setup
-        scene = dict(self.native.geometry(i), tip_trail=list(self.trails[i]),
-                     reach_m=float(self.observation_space.high[self._tip_cols[0]]))
+        reach = self.drawing_reach_m() if "segment_thinning" in (geo := self.native.geometry(i)) else \
+            float(self.observation_space.high[self._tip_cols[0]])
+        scene = dict(geo, tip_trail=list(self.trails[i]), reach_m=reach)
         if s.task == "track":
             tg = s.reference_targets[self.trial_of_env[i]]
             k = min(int(self.step_of_env[i]), len(tg) - 1)
@@ -448,8 +453,16 @@ class BatchDriver:
             where = st["prey"]["xy_m"] if s.task == "capture" else st["spec"]["prey_xy_m"]
             scene["prey_xy_m"] = tuple(where)
             scene["contact_radius_m"] = s.contact_radius_m
-        scene.update(self.bones(i).scene(scene["joint_xy_m"]))
+        scene.update(self.bones(i).scene(scene["joint_xy_m"], thinning=scene.get("segment_thinning")))
         return scene
+
+    def drawing_reach_m(self) -> float:
+        """The view's scale for a soft plant: the chain with each soft segment at its
+        ``max_length_m`` (the largest over the plants in use, +1 ppm)."""
+        def reach(p: Plant) -> float:
+            segs = p.to_dict()["segment"]
+            return sum(float((seg.get("axial") or {}).get("max_length_m", seg["length_m"])) for seg in segs)
+        return max(reach(p) for p in self.setup.plants) * (1 + 1e-6)
 
     def bones(self, i: int):
         """The bone outlines of env ``i``'s plant (:class:`frogtongue._bones.Bones`; empty for a
