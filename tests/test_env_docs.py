@@ -26,13 +26,22 @@ def section(cls, name):
     return doc[start: nxt if nxt >= 0 else len(doc)]
 
 
-def table(text):
-    rows = []
-    for line in text.splitlines():
+def tables(text):
+    """Every markdown table of ``text``, as (header, rows)."""
+    out, rows = [], []
+    for line in text.splitlines() + [""]:
         line = line.strip()
-        if line.startswith("|") and not set(line) <= set("|- "):
-            rows.append([c.strip() for c in line.strip("|").split("|")])
-    return rows[0], rows[1:]
+        if line.startswith("|"):
+            if not set(line) <= set("|- "):
+                rows.append([c.strip() for c in line.strip("|").split("|")])
+        elif rows:
+            out.append((rows[0], rows[1:]))
+            rows = []
+    return out
+
+
+def table(text):
+    return tables(text)[0]
 
 
 @pytest.mark.parametrize("cls", CLASSES)
@@ -114,6 +123,35 @@ def test_observation_table_matches_the_space(cls):
         assert env.observation_space.low[j] == np.float32(lo_v), name
         assert env.observation_space.high[j] == np.float32(hi_v), name
     assert env.observation_structure == {r[1]: int(r[0]) for r in rows}
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_soft_observation_table_matches_a_soft_plant(cls):
+    """The second table of the observation section: what a plant with soft segments appends."""
+    rigid, env = cls(), cls(plant="litoria-caerulea-soft")
+    (head, rows), = tables(section(cls, "Observation Space"))[1:]
+    assert head == ["Num", "Name", "Description", "Min", "Max", "Unit"]
+    d = rigid.observation_space.shape[0]
+    assert f"(D = {d} entries)" in " ".join(section(cls, "Observation Space").split())
+    plant = env._setup.plants[0]
+    segs = {s["name"]: s for s in plant.to_dict()["segment"]}
+    soft = plant.soft_segment_names
+    ns = len(soft)
+    layout = env._driver.obs_layout
+    assert len(layout) == d + 2 * ns and [e[0] for e in layout[:d]] == [e[0] for e in rigid._driver.obs_layout]
+    (num_l, name_l, _, lo_l, hi_l, unit_l), (num_r, name_r, _, lo_r, hi_r, unit_r) = rows
+    assert (num_l, num_r) == ("D + j", "D + ns + j")
+    for j, seg in enumerate(soft):
+        lmax = segs[seg]["axial"]["max_length_m"]
+        for k, name, lo, hi, unit, (lo_v, hi_v) in ((d + j, name_l, lo_l, hi_l, unit_l, (0.0, 2 * lmax)),
+                                                     (d + ns + j, name_r, lo_r, hi_r, unit_r, (-F32_MAX, F32_MAX))):
+            assert layout[k][0] == name.replace("<segment>", seg) and layout[k][1] == unit
+            assert (lo, hi) in (("0", "2·Lmax"), ("-F", "F"))
+            assert env.observation_space.low[k] == np.float32(lo_v) and env.observation_space.high[k] == np.float32(hi_v)
+    # R counts each soft segment at twice its max_length_m
+    reach = sum(2 * s["axial"]["max_length_m"] if "axial" in s else s["length_m"] for s in segs.values())
+    ix = env.observation_structure["tongue_tip_x"]
+    assert env.observation_space.high[ix] == np.float32(reach * (1 + 1e-6))
 
 
 def test_docs_page_carries_the_docstring_tables():

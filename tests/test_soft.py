@@ -56,12 +56,3 @@ def test_a_soft_plant_too_stiff_for_the_step_diverges():
     plant = Plant.from_dict(soft_dict(youngs_modulus_pa=1e9))
     with pytest.raises(frogtongue.SimulationDiverged):
         plant.simulate(0.05)
-
-
-def test_the_envs_refuse_a_soft_plant_instead_of_observing_it_as_rigid():
-    """Not done yet (issue 11 item 5): the envs' observations and tip kinematics are a rigid
-    chain's, so a soft plant is refused with an InputError naming the reason."""
-    import gymnasium as gym
-
-    with pytest.raises(frogtongue.InputError, match="soft segments"):
-        gym.make("frogtongue/PreyStrike-v1", plant="litoria-caerulea-soft")

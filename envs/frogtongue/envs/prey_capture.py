@@ -83,6 +83,19 @@ class PreyCaptureEnv(FrogtongueEnv):
     | 25  | adhered           | 1 while the prey rides on the pad, else 0      | 0       | 1       | 1              |
     | 26  | phase             | control steps taken / episode length           | 0       | 1       | t/T            |
 
+    **Soft plants.** A plant with soft segments (``plant="litoria-caerulea-soft"``, or any plant
+    with ``axial`` segments) appends, after the last entry above (D = 27 entries), the current
+    length of each soft segment and then each one's rate, in segment order (ns = the number of
+    soft segments; j = 0..ns−1); a rigid plant's observation is exactly the table above. The tip
+    entries move with the segment lengths, and ``R`` (and ``Lj``) count each soft segment at
+    ``2·Lmax`` (``Lmax`` = its ``axial.max_length_m``): a longer soft segment counts as divergence.
+    On a soft last segment an adhered prey rides at its moving tip, a point mass joined to it.
+
+    | Num        | Name                    | Description                                  | Min     | Max     | Unit           |
+    |------------|-------------------------|----------------------------------------------|---------|---------|----------------|
+    | D + j      | length_<segment>        | current length of soft segment j             | 0       | 2·Lmax  | m              |
+    | D + ns + j | length_rate_<segment>   | its rate of change, lengthening positive     | -F      | F       | m/s            |
+
     ## Rewards
 
     reward = ``reward_distance + reward_adhesion + reward_success + reward_effort +
@@ -111,12 +124,18 @@ class PreyCaptureEnv(FrogtongueEnv):
     randomization and posture noise. The reset ``info`` holds ``prey_x_m``, ``prey_y_m``,
     ``prey_mass_kg`` and ``sim_time_s``.
 
+    A soft plant starts at its segments' reference lengths (``length_m``), at rest; the posture
+    noise and the domain randomization are as for a rigid one (``segment_mass_range`` scales a soft
+    segment's mass, and its inertia follows).
+
     ## Episode End
 
     - Termination: success — the prey adhered, the tongue tip (carrying it) behind the lower-jaw
       tip, and the gape at most ``closed_gape_deg``: the prey is inside the closed mouth
       (``is_success``); or the plant diverged (the step is undone, ``info["diverged"]`` True).
     - Truncation: after ``episode_duration_s`` (250 steps at the defaults). The env ends itself.
+    - A soft plant also diverges when a soft segment grows longer than twice its
+      ``axial.max_length_m``.
 
     ## Arguments
 

@@ -78,6 +78,18 @@ class PreyStrikeEnv(FrogtongueEnv):
     | 24  | prey_minus_tip_y  | prey − tongue tip                              | box-R   | box+R   | m              |
     | 25  | phase             | control steps taken / episode length           | 0       | 1       | t/T            |
 
+    **Soft plants.** A plant with soft segments (``plant="litoria-caerulea-soft"``, or any plant
+    with ``axial`` segments) appends, after the last entry above (D = 26 entries), the current
+    length of each soft segment and then each one's rate, in segment order (ns = the number of
+    soft segments; j = 0..ns−1); a rigid plant's observation is exactly the table above. The tip
+    entries move with the segment lengths, and ``R`` (and ``Lj``) count each soft segment at
+    ``2·Lmax`` (``Lmax`` = its ``axial.max_length_m``): a longer soft segment counts as divergence.
+
+    | Num        | Name                    | Description                                  | Min     | Max     | Unit           |
+    |------------|-------------------------|----------------------------------------------|---------|---------|----------------|
+    | D + j      | length_<segment>        | current length of soft segment j             | 0       | 2·Lmax  | m              |
+    | D + ns + j | length_rate_<segment>   | its rate of change, lengthening positive     | -F      | F       | m/s            |
+
     ## Rewards
 
     reward = ``reward_distance + reward_success + reward_effort + reward_torque``, after the step:
@@ -102,6 +114,10 @@ class PreyStrikeEnv(FrogtongueEnv):
     randomization and posture noise as ``TongueTrack-v0``. The reset ``info`` holds
     ``prey_x_m``, ``prey_y_m`` and ``sim_time_s``.
 
+    A soft plant starts at its segments' reference lengths (``length_m``), at rest; the posture
+    noise and the domain randomization are as for a rigid one (``segment_mass_range`` scales a soft
+    segment's mass, and its inertia follows).
+
     ## Episode End
 
     - Termination: the tongue tip comes within ``contact_radius_m`` of the prey
@@ -109,6 +125,8 @@ class PreyStrikeEnv(FrogtongueEnv):
       ``info["diverged"]`` is True).
     - Truncation: after ``episode_duration_s`` (150 steps at the defaults); the phase is in the
       observation. The env ends itself (no ``TimeLimit`` wrapper is registered).
+    - A soft plant also diverges when a soft segment grows longer than twice its
+      ``axial.max_length_m``.
 
     ## Arguments
 

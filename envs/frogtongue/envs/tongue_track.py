@@ -101,6 +101,18 @@ class TongueTrackEnv(FrogtongueEnv):
     | 35  | target_tongue_tip_y_plus_20 | reference tongue tip 20 steps ahead           | ref_min | ref_max | m              |
     | 36  | phase                    | control steps taken / episode length             | 0       | 1       | t/T            |
 
+    **Soft plants.** A plant with soft segments (``plant="litoria-caerulea-soft"``, or any plant
+    with ``axial`` segments) appends, after the last entry above (D = 37 entries), the current
+    length of each soft segment and then each one's rate, in segment order (ns = the number of
+    soft segments; j = 0..ns−1); a rigid plant's observation is exactly the table above. The tip
+    entries move with the segment lengths, and ``R`` (and ``Lj``) count each soft segment at
+    ``2·Lmax`` (``Lmax`` = its ``axial.max_length_m``): a longer soft segment counts as divergence.
+
+    | Num        | Name                    | Description                                  | Min     | Max     | Unit           |
+    |------------|-------------------------|----------------------------------------------|---------|---------|----------------|
+    | D + j      | length_<segment>        | current length of soft segment j             | 0       | 2·Lmax  | m              |
+    | D + ns + j | length_rate_<segment>   | its rate of change, lengthening positive     | -F      | F       | m/s            |
+
     Lookaheads beyond the end of the reference repeat its last sample. Velocities are in SI
     units (never multiplied by the time step).
 
@@ -130,6 +142,10 @@ class TongueTrackEnv(FrogtongueEnv):
     each muscle's F0 multiplier; ``segment_mass_range``: each segment's mass and inertia
     multiplier), then the posture noise. The reset ``info`` holds ``trial_id`` and ``sim_time_s``.
 
+    A soft plant starts at its segments' reference lengths (``length_m``), at rest; the posture
+    noise and the domain randomization are as for a rigid one (``segment_mass_range`` scales a soft
+    segment's mass, and its inertia follows).
+
     ## Episode End
 
     - Truncation: at the end of the reference (its last frame), i.e. after
@@ -140,6 +156,8 @@ class TongueTrackEnv(FrogtongueEnv):
       ``max_speed_rad_s``; possible only with custom parameter sets). The step that diverges is
       undone — observation and reward come from the last good state — and ``info["diverged"]``
       is True.
+    - A soft plant also diverges when a soft segment grows longer than twice its
+      ``axial.max_length_m``.
 
     ## Arguments
 
