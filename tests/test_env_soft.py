@@ -167,6 +167,44 @@ def test_a_soft_capture_strike_catches_the_prey_and_the_prey_loads_the_tip():
     assert adhered > 0 and not info["diverged"]
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_random_and_extreme_actions_never_diverge_the_soft_preset(env_id):
+    """16 randomized plants, 600 steps each of random, bang-bang and two held-extreme actions:
+    no divergence, every observation inside the space, the lengths near their stops at most."""
+    v = gym.make_vec(env_id, num_envs=16, plant=SOFT, initial_angle_noise_rad=0.05, initial_rate_noise_rad_s=2.0,
+                     segment_mass_range=(0.8, 1.2), muscle_strength_range=(0.8, 1.2))
+    v.reset(seed=0)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for k in range(600):
+        mode = (k // 150) % 4
+        if mode == 0:
+            a = rng.uniform(-1, 1, (16, 3))
+        elif mode == 1:
+            a = rng.choice([-1.0, 1.0], (16, 3))
+        else:
+            a = np.tile([-1.0, 1.0, 1.0] if mode == 2 else [1.0, -1.0, 1.0], (16, 1))
+        obs, _, _, _, info = v.step(a.astype(np.float32))
+        assert not info["diverged"].any() and v.observation_space.contains(obs)
+        worst = max(worst, float((obs[:, -6:-3] / np.array(MAX_LENGTH_M)).max()))
+    assert worst < 1.2  # far below the divergence bound of 2
+
+
+def test_trajopt_on_the_soft_plant_returns_the_env_return_of_its_replay():
+    from frogtongue import trajopt
+
+    trial = next(t for t in ft.load_trials() if t.id == "L-2_t1")
+    env = gym.make("frogtongue/TongueTrack-v1", plant=SOFT, trials=[trial])
+    res = trajopt.optimize(env, knots=2, population=6, generations=2, restarts=1, seed=1)
+    obs, _ = env.reset(seed=0)
+    ret, done, policy = 0.0, False, res.policy()
+    while not done:
+        obs, r, term, trunc, _ = env.step(policy.predict(obs)[0])
+        ret += float(r)
+        done = term or trunc
+    assert np.isfinite(res.episode_return) and ret == res.episode_return
+
+
 # -- pictures ------------------------------------------------------------------------------------
 
 def _everted(env, stretch):
