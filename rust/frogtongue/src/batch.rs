@@ -403,8 +403,8 @@ fn length_bound_m(ax: &crate::soft::Axial) -> f64 {
     SOFT_LENGTH_BOUND * ax.max_length_m
 }
 
-/// Whether a soft segment of state `y` is longer than its environment bound (never for a
-/// rigid plant).
+/// The first soft segment of state `y` longer than its environment bound, with its length
+/// (None for a rigid plant).
 fn beyond_length_bound(model: &Model, y: &[f64]) -> Option<(usize, f64)> {
     let soft = model.soft.as_ref()?;
     let l0 = 2 * model.n_segments() + model.n_muscles();
