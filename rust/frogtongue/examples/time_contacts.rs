@@ -70,7 +70,7 @@ fn main() {
     let env = |k: &str, d: usize| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
     let reps = env("TIME_CONTACTS_REPS", 200_000);
     let rounds = env("TIME_CONTACTS_ROUNDS", 15);
-    // TIME_CONTACTS_ONLY=apply|forces|mouth|mallett|substep_mouth|substep_mallett times one kernel (the others run once).
+    // TIME_CONTACTS_ONLY=apply|forces|mouth|mallett|substep_mouth|substep_mallett|rollout_mouth|rollout_mallett times one kernel (the others run once).
     let only = std::env::var("TIME_CONTACTS_ONLY").unwrap_or_default();
     let reps_of = |k: &str| if only.is_empty() || only == k { reps } else { 1 };
     let t_apply = min_of(rounds, reps_of("apply"), || {
@@ -108,6 +108,18 @@ fn main() {
     };
     let t_sub_mouth = substep(&mouth_model, &mut s, "substep_mouth");
     let t_sub_mallett = substep(&mallett, &mut sm, "substep_mallett");
+    // The 200 ms default-strike rollout (as benches/plant.rs `rollout_200ms` times it).
+    let rollout = |model: &Model, which: &str| {
+        let y0 = model.initial_state();
+        let opts = SimOptions::new(model.params.strike.start_time_s, 0.2);
+        // One rollout per round unless timed alone (TIME_CONTACTS_ONLY=rollout_*: REPS rollouts).
+        min_of(rounds, if only == which { reps } else { 1 }, || {
+            let mut inputs = OpenLoop::default_strike(&model.params);
+            black_box(simulate(model, &mut inputs, black_box(&y0), black_box(&opts)).unwrap());
+        })
+    };
+    let t_roll_mouth = rollout(&mouth_model, "rollout_mouth");
+    let t_roll_mallett = rollout(&mallett, "rollout_mallett");
     println!("listed features per bone: {:?}", mouth.listed_features(&cs));
     println!("Mouth::apply           {:7.1} ns", t_apply * 1e9);
     println!("generalized forces     {:7.1} ns", t_forces * 1e9);
@@ -115,4 +127,6 @@ fn main() {
     println!("derivative (mallett)   {:7.1} ns   ratio {:.2}", t_mallett * 1e9, t_mouth / t_mallett);
     println!("RK4 substep (mouth)    {:7.1} ns", t_sub_mouth * 1e9);
     println!("RK4 substep (mallett)  {:7.1} ns   ratio {:.2}", t_sub_mallett * 1e9, t_sub_mouth / t_sub_mallett);
+    println!("rollout 200 ms (mouth)   {:7.3} ms", t_roll_mouth * 1e3);
+    println!("rollout 200 ms (mallett) {:7.3} ms   ratio {:.2}", t_roll_mallett * 1e3, t_roll_mouth / t_roll_mallett);
 }
