@@ -122,6 +122,10 @@ pub struct Kinematics {
     pub thinning: Vec<f64>,
     /// `Σ_{j<i} v_j e_j`: the velocity the length rates of segments before i give its joint.
     pub axial_vel_m_s: Vec<Vector2<f64>>,
+    /// Per segment `[I, dI/dℓ, μ, dμ/dℓ]` at the current length: the moment of inertia about
+    /// the centre of mass and the deformation's inertia (`crate::soft`; the rigid segment's
+    /// inertia and zeros for a rigid segment; soft kinematics only).
+    pub soft_inertia: Vec<[f64; 4]>,
 }
 
 impl Kinematics {
@@ -141,6 +145,7 @@ impl Kinematics {
             stretch: vec![1.0; n],
             thinning: vec![1.0; n],
             axial_vel_m_s: vec![Vector2::zeros(); n + 1],
+            soft_inertia: vec![[0.0; 4]; n],
         }
     }
 

@@ -37,6 +37,7 @@ pub mod observables;
 pub mod params;
 pub mod sim;
 pub mod soft;
+pub mod soft_contact;
 pub mod trajopt;
 pub mod trig;
 pub mod units;

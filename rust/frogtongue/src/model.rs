@@ -18,6 +18,7 @@ use crate::mouth::{ContactScratch, Mouth};
 use crate::muscle::{activation_rate, Muscle, MuscleOutput};
 use crate::params::PlantParams;
 use crate::soft::{AxialOutput, Soft};
+use crate::soft_contact::SoftContactScratch;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -54,6 +55,8 @@ pub struct Scratch {
     pub dl_dlen: Vec<f64>,
     /// The soft segments' tissue at the last evaluation (empty for a rigid chain).
     pub axial: Vec<AxialOutput>,
+    /// The soft contacts' feature lists (empty for a rigid chain or one without a mouth).
+    pub soft_contact: SoftContactScratch,
 }
 
 /// Which force groups act (all on for the plant; the bare chain for verification).
@@ -125,6 +128,7 @@ impl Model {
             hyoid_velocity_m_s: Vector2::zeros(),
             dl_dlen: vec![0.0; m * ns],
             axial: vec![AxialOutput::default(); ns],
+            soft_contact: self.soft.as_ref().and_then(|s| s.contact.as_ref()).map(|c| c.scratch(n)).unwrap_or_default(),
         }
     }
 
@@ -229,7 +233,7 @@ impl Model {
         if let Some(soft) = &self.soft {
             let n = self.n_segments();
             let (l0, ns) = (2 * n + self.n_muscles(), soft.len());
-            soft.kinematics(&self.chain, &y[..n], &y[n..2 * n], &y[l0..l0 + ns], &y[l0 + ns..], &mut s.kin);
+            soft.kinematics(&self.chain, &y[..n], &y[n..2 * n], &y[l0..l0 + ns], &y[l0 + ns..l0 + 2 * ns], &mut s.kin);
             return self.soft_forces_after_kinematics(soft, y, s, which);
         }
         with_const_n!(self.n_segments(), |n| {
@@ -307,9 +311,31 @@ impl Model {
 
     /// The forces of a plant with soft segments, for the soft kinematics already in `s.kin`.
     fn soft_forces_after_kinematics(&self, soft: &Soft, y: &[f64], s: &mut Scratch, which: Forces) {
-        let (n, m, ns) = (self.n_segments(), self.n_muscles(), soft.len());
+        with_const_n!(self.n_segments(), |n| self.soft_forces_after_kinematics_n::<true>(
+            n,
+            soft.len(),
+            soft,
+            y,
+            s,
+            which
+        ))
+    }
+
+    /// [`Model::soft_forces_after_kinematics`] for `n` segments; `RECORD` as for the rigid
+    /// chain's [`Model::forces_after_kinematics_n`].
+    #[inline(always)]
+    fn soft_forces_after_kinematics_n<const RECORD: bool>(
+        &self,
+        n: usize,
+        ns: usize,
+        soft: &Soft,
+        y: &[f64],
+        s: &mut Scratch,
+        which: Forces,
+    ) {
+        let m = self.n_muscles();
         let (q, u, act) = (&y[..n], &y[n..2 * n], &y[2 * n..2 * n + m]);
-        let (len, rate) = (&y[2 * n + m..2 * n + m + ns], &y[2 * n + m + ns..]);
+        let (len, rate) = (&y[2 * n + m..2 * n + m + ns], &y[2 * n + m + ns..2 * n + m + 2 * ns]);
         let nc = n + ns;
         s.gen_force[..nc].fill(0.0);
         s.gen_force[0] += s.jaw_torque_n_m;
@@ -321,7 +347,7 @@ impl Model {
                 s.gen_force[l.joint] += tau;
             }
         }
-        for (j, ax) in soft.axial.iter().enumerate() {
+        for (j, ax) in soft.axial[..ns].iter().enumerate() {
             let out = ax.forces(len[j], rate[j]);
             s.axial[j] = out;
             s.gen_force[n + j] -= out.tissue_force_n;
@@ -336,8 +362,7 @@ impl Model {
                 let gl = &mut s.dl_dlen[j * ns..(j + 1) * ns];
                 let shift = if hyoid_muscle == Some(j) { s.hyoid_offset_m } else { Vector2::zeros() };
                 let mut dir = Vector2::zeros();
-                let length = mus.path_shifted_n(n, &s.kin, shift, g, &mut dir);
-                mus.length_gradient(&s.kin, soft, shift, gl);
+                let length = mus.path_soft_n(n, &s.kin, soft, shift, g, gl, &mut dir);
                 let mut velocity: f64 = g.iter().zip(u).map(|(a, b)| a * b).sum::<f64>()
                     + gl.iter().zip(rate).map(|(a, b)| a * b).sum::<f64>();
                 if hyoid_muscle == Some(j) {
@@ -355,24 +380,40 @@ impl Model {
             }
         }
         if which.contacts {
-            if let Some(mouth) = &self.mouth {
-                mouth.apply(&s.kin, u, &mut s.contact, &mut s.gen_force[..n]);
-                soft.add_contact_forces(&s.kin, mouth, &s.contact, &mut s.gen_force[n..nc]);
+            if let Some(contact) = &soft.contact {
+                contact.apply::<RECORD>(&s.kin, u, soft, &mut s.soft_contact, &mut s.contact, &mut s.gen_force[..nc]);
             }
         }
-        soft.add_bias_and_gravity(&self.chain, &mut s.kin, &mut s.gen_force[..nc]);
+        soft.add_bias_and_gravity_n(&self.chain, n, &mut s.kin, &mut s.gen_force[..nc]);
     }
 
     /// dy/dt of a plant with soft segments (the loaded inputs).
+    ///
+    /// Specialized on the chain size, and on the number of soft segments where every segment
+    /// but the jaw is soft (every soft preset), so the N = 2n − 1 mass matrix is factored by
+    /// unrolled code; other layouts take the runtime size.
     fn soft_derivative(&self, soft: &Soft, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
-        let (n, m, ns) = (self.n_segments(), self.n_muscles(), soft.len());
+        let ns = soft.len();
+        with_const_n!(self.n_segments(), |n| if ns + 1 == n {
+            self.soft_derivative_n(n, n - 1, soft, y, s, dy)
+        } else {
+            self.soft_derivative_n(n, ns, soft, y, s, dy)
+        })
+    }
+
+    #[inline(always)]
+    fn soft_derivative_n(&self, n: usize, ns: usize, soft: &Soft, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
+        let m = self.n_muscles();
         let (l0, nc) = (2 * n + m, n + ns);
-        soft.kinematics(&self.chain, &y[..n], &y[n..2 * n], &y[l0..l0 + ns], &y[l0 + ns..], &mut s.kin);
-        soft.mass_matrix(&self.chain, &s.kin, &mut s.mass);
+        let (len, rate) = (&y[l0..l0 + ns], &y[l0 + ns..l0 + 2 * ns]);
+        soft.kinematics_n::<false>(&self.chain, n, &y[..n], &y[n..2 * n], len, rate, &mut s.kin);
+        // As for the rigid chain: the mass matrix and its factorization first, to overlap with
+        // the force evaluation.
+        soft.mass_matrix_n::<false>(&self.chain, n, ns, &s.kin, &mut s.mass);
         let ok = ldlt_factor_n(&mut s.mass, nc);
-        self.soft_forces_after_kinematics(soft, y, s, Forces::ALL);
+        self.soft_forces_after_kinematics_n::<false>(n, ns, soft, y, s, Forces::ALL);
         dy[..n].copy_from_slice(&y[n..2 * n]);
-        dy[l0..l0 + ns].copy_from_slice(&y[l0 + ns..l0 + 2 * ns]);
+        dy[l0..l0 + ns].copy_from_slice(rate);
         if ok {
             ldlt_solve_n(&s.mass, &mut s.gen_force, nc);
             dy[n..2 * n].copy_from_slice(&s.gen_force[..n]);

@@ -37,6 +37,36 @@ fn add_span_gradient(
     }
 }
 
+/// Adds `share · ∂|b − a|/∂ℓ_j` for every soft segment j to `dl_dlen`, for the span a→b
+/// (bodies and reference positions along their axes) of length `len` and unit vector `e`
+/// (nothing for a degenerate span), as [`Muscle::length_gradient`] does.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn add_span_length_gradient(
+    k: &Kinematics,
+    soft: &Soft,
+    a: (usize, f64),
+    b: (usize, f64),
+    len: f64,
+    e: Vector2<f64>,
+    share: f64,
+    dl_dlen: &mut [f64],
+) {
+    if len > 1e-12 {
+        // Only the segments up to the span's more distal body move either end (`∂P/∂ℓ_s` of a
+        // point of body B is 0 for s ≥ B), and the segments proximal to both bodies move both
+        // ends alike (e_s − e_s = 0 exactly, as the sum over every segment adds there).
+        let (lo, hi) = (a.0.min(b.0).saturating_sub(1), a.0.max(b.0));
+        for s in lo..hi {
+            if let Some(j) = soft.index[s] {
+                let db = soft.point_length_partial(k, b.0, b.1, j);
+                let da = soft.point_length_partial(k, a.0, a.1, j);
+                dl_dlen[j] += share * e.dot(&(db - da));
+            }
+        }
+    }
+}
+
 /// A point fixed in a body (0 = ground, i + 1 = segment i).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathPoint {
@@ -236,12 +266,43 @@ impl Muscle {
         if self.via.len() > 1 {
             return self.path_reference_any::<SHIFT>(n, k, shift, dl_dq, origin_dir);
         }
+        let none = (None, &mut [][..]);
         match self.heads.len() {
-            1 => self.path_fixed::<1, SHIFT>(n, k, shift, dl_dq, origin_dir),
-            2 => self.path_fixed::<2, SHIFT>(n, k, shift, dl_dq, origin_dir),
-            3 => self.path_fixed::<3, SHIFT>(n, k, shift, dl_dq, origin_dir),
-            4 => self.path_fixed::<4, SHIFT>(n, k, shift, dl_dq, origin_dir),
+            1 => self.path_fixed::<1, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
+            2 => self.path_fixed::<2, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
+            3 => self.path_fixed::<3, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
+            4 => self.path_fixed::<4, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
             _ => self.path_reference_any::<SHIFT>(n, k, shift, dl_dq, origin_dir),
+        }
+    }
+
+    /// [`Muscle::path_shifted_n`] for soft kinematics, with the length gradient of
+    /// [`Muscle::length_gradient`] (`∂L_M/∂ℓ`, one per soft segment, into `dl_dlen`) from the
+    /// same pass over the path: the same spans, unit vectors and sums as the two calls give, so
+    /// the same bits.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn path_soft_n(
+        &self,
+        n: usize,
+        k: &Kinematics,
+        soft: &Soft,
+        shift: Vector2<f64>,
+        dl_dq: &mut [f64],
+        dl_dlen: &mut [f64],
+        origin_dir: &mut Vector2<f64>,
+    ) -> f64 {
+        let with = (Some(soft), dl_dlen);
+        match (self.via.len(), self.heads.len()) {
+            (0 | 1, 1) => self.path_fixed::<1, true, true>(n, k, shift, dl_dq, origin_dir, with),
+            (0 | 1, 2) => self.path_fixed::<2, true, true>(n, k, shift, dl_dq, origin_dir, with),
+            (0 | 1, 3) => self.path_fixed::<3, true, true>(n, k, shift, dl_dq, origin_dir, with),
+            (0 | 1, 4) => self.path_fixed::<4, true, true>(n, k, shift, dl_dq, origin_dir, with),
+            _ => {
+                let length = self.path_reference_any::<true>(n, k, shift, dl_dq, origin_dir);
+                self.length_gradient(k, soft, shift, with.1);
+                length
+            }
         }
     }
 
@@ -253,18 +314,27 @@ impl Muscle {
     /// (square root and division packed). Lengths and gradients are then summed in the
     /// reference's order, head by head and span by span, so every result is bit-identical to
     /// [`Muscle::path_reference`].
+    ///
+    /// With `SOFT` (soft kinematics; `soft` = the chain's soft segments and the buffer for the
+    /// length gradient) it also adds each span's `∂/∂ℓ` as [`Muscle::length_gradient`] does, in
+    /// the same order.
     #[inline(always)]
-    fn path_fixed<const NH: usize, const SHIFT: bool>(
+    fn path_fixed<const NH: usize, const SHIFT: bool, const SOFT: bool>(
         &self,
         n: usize,
         k: &Kinematics,
         shift: Vector2<f64>,
         dl_dq: &mut [f64],
         origin_dir: &mut Vector2<f64>,
+        soft: (Option<&Soft>, &mut [f64]),
     ) -> f64 {
         let dl_dq = &mut dl_dq[..n];
         let joint = &k.joint_m[..n];
         dl_dq.fill(0.0);
+        let (soft, dl_dlen) = soft;
+        if SOFT {
+            dl_dlen.fill(0.0);
+        }
         let heads: &[Head; NH] = self.heads[..NH].try_into().expect("NH heads");
         let (ob, mut op) = (self.origin.body, k.point(self.origin.body, self.origin.local_m));
         if SHIFT {
@@ -279,6 +349,8 @@ impl Muscle {
         let mut active = [false; NH];
         let mut start_body = [ob; NH];
         let mut start = [op; NH];
+        let (ox, vx) = (self.origin.local_m.x, via.map_or(0.0, |v| v.local_m.x));
+        let mut start_x = [ox; NH];
         for h in 0..NH {
             ins_body[h] = heads[h].insertion.body;
             ins[h] = k.point(ins_body[h], heads[h].insertion.local_m);
@@ -294,7 +366,7 @@ impl Muscle {
                 }
             };
             if active[h] {
-                (start_body[h], start[h]) = (vb, vp);
+                (start_body[h], start[h], start_x[h]) = (vb, vp, vx);
             }
         }
         // Shared span origin → via.
@@ -335,9 +407,16 @@ impl Muscle {
             if active[h] {
                 head_len += len_a;
                 add_span_gradient(joint, (ob, op), (vb, vp), len_a, e_a, share, dl_dq);
+                if let (true, Some(soft)) = (SOFT, soft) {
+                    add_span_length_gradient(k, soft, (ob, ox), (vb, vx), len_a, e_a, share, dl_dlen);
+                }
             }
             head_len += len[h];
             add_span_gradient(joint, (start_body[h], start[h]), (ins_body[h], ins[h]), len[h], e[h], share, dl_dq);
+            if let (true, Some(soft)) = (SOFT, soft) {
+                let (a, b) = ((start_body[h], start_x[h]), (ins_body[h], heads[h].insertion.local_m.x));
+                add_span_length_gradient(k, soft, a, b, len[h], e[h], share, dl_dlen);
+            }
             length += share * head_len;
         }
         length

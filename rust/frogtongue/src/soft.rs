@@ -31,8 +31,10 @@
 
 use nalgebra::Vector2;
 
-use crate::chain::{cross, perp, Chain, Kinematics};
+use crate::chain::{cross, perp, with_const_n, Chain, Kinematics};
+use crate::linalg::F2;
 use crate::params::{PlantParams, Shape};
+use crate::soft_contact::SoftContact;
 
 /// One soft segment (immutable model data).
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +59,14 @@ pub struct Axial {
     pub stop_stiffness_n_per_m: f64,
     pub stop_damping_n_s_per_m: f64,
     pub stop_damping_ramp_m: f64,
+    /// Constants of [`Axial::inertias`]: `1/L`, `2 J_a/L`, `J_r/L`, `J_a/L²`, `J_r/(4L²)`,
+    /// `0.75 J_r/L³`.
+    inv_reference_length: f64,
+    di_axial: f64,
+    di_radial: f64,
+    mu_axial: f64,
+    mu_radial: f64,
+    dmu_radial: f64,
 }
 
 /// What the tissue of one soft segment does at one instant.
@@ -84,6 +94,20 @@ impl Axial {
         let (ja, jr, l) = (self.j_axial_kg_m2, self.j_radial_kg_m2, self.reference_length_m);
         let l3 = lam * lam * lam;
         ((ja + jr / (4.0 * l3)) / (l * l), -0.75 * jr / (l3 * lam) / (l * l * l))
+    }
+
+    /// `[I, dI/dℓ, μ, dμ/dℓ]` of [`Axial::inertia`] and [`Axial::deformation_inertia`] at
+    /// `1/λ = inv_stretch`, without divisions (the same values to round-off).
+    #[inline(always)]
+    pub fn inertias(&self, stretch: f64, inv_stretch: f64) -> [f64; 4] {
+        let (lam, il) = (stretch, inv_stretch);
+        let il2 = il * il;
+        [
+            self.j_axial_kg_m2 * lam * lam + self.j_radial_kg_m2 * il,
+            self.di_axial * lam - self.di_radial * il2,
+            self.mu_axial + self.mu_radial * il2 * il,
+            -self.dmu_radial * il2 * il2,
+        ]
     }
 
     /// Tissue tension and stop force at length `len`, rate `rate`.
@@ -123,6 +147,8 @@ pub struct Soft {
     pub axial: Vec<Axial>,
     /// Per segment: its index in `axial`, if soft.
     pub index: Vec<Option<usize>>,
+    /// The mouth's contacts for soft kinematics (None without a mouth).
+    pub contact: Option<SoftContact>,
 }
 
 impl Soft {
@@ -139,7 +165,14 @@ impl Soft {
             let rest = ax.rest_length(s);
             let area = std::f64::consts::PI * r * r * s.length_m / rest;
             index[i] = Some(axial.len());
+            let (l, ja, jr) = (s.length_m, s.mass_kg * s.length_m * s.length_m / 12.0, s.mass_kg * r * r / 4.0);
             axial.push(Axial {
+                inv_reference_length: 1.0 / l,
+                di_axial: 2.0 * ja / l,
+                di_radial: jr / l,
+                mu_axial: ja / (l * l),
+                mu_radial: jr / (4.0 * l * l),
+                dmu_radial: 0.75 * jr / (l * l * l),
                 segment: i,
                 reference_length_m: s.length_m,
                 reference_radius_m: r,
@@ -156,7 +189,8 @@ impl Soft {
                 stop_damping_ramp_m: ax.stop_damping_ramp_m,
             });
         }
-        (!axial.is_empty()).then_some(Self { axial, index })
+        let contact = crate::mouth::Mouth::from_params(p).map(|m| SoftContact::new(&m));
+        (!axial.is_empty()).then_some(Self { axial, index, contact })
     }
 
     #[inline]
@@ -173,41 +207,95 @@ impl Soft {
     /// their rates `rate` (one per soft segment). Fills every field of `k`, the soft ones
     /// included.
     pub fn kinematics(&self, chain: &Chain, q: &[f64], u: &[f64], len: &[f64], rate: &[f64], k: &mut Kinematics) {
-        let n = chain.n();
+        with_const_n!(chain.n(), |n| self.kinematics_n::<true>(chain, n, q, u, len, rate, k))
+    }
+
+    /// [`Soft::kinematics`] for `n` segments (a constant in the specialized derivative). With
+    /// `ALL = false` it skips what the equations of motion do not use (absolute angles and
+    /// centre-of-mass velocities, left as they were).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn kinematics_n<const ALL: bool>(
+        &self,
+        chain: &Chain,
+        n: usize,
+        q: &[f64],
+        u: &[f64],
+        len: &[f64],
+        rate: &[f64],
+        k: &mut Kinematics,
+    ) {
+        let (q, u, segs, index) = (&q[..n], &u[..n], &chain.segments[..n], &self.index[..n]);
+        let theta_out = &mut k.theta_rad[..n];
+        let omega_out = &mut k.omega_rad_s[..n];
+        let cos_out = &mut k.cos[..n];
+        let sin_out = &mut k.sin[..n];
+        let joint = &mut k.joint_m[..n + 1];
+        let com = &mut k.com_m[..n];
+        let com_vel = &mut k.com_vel_m_s[..n];
+        let length = &mut k.length_m[..n];
+        let length_rate = &mut k.length_rate_m_s[..n];
+        let stretch = &mut k.stretch[..n];
+        let thinning = &mut k.thinning[..n];
+        let axial_vel = &mut k.axial_vel_m_s[..n + 1];
+        let soft_inertia = &mut k.soft_inertia[..n];
+        k.soft = true;
+        joint[0] = Vector2::zeros();
+        axial_vel[0] = Vector2::zeros();
+        // The relative (sin, cos) two per SIMD pair (bit-identical to one at a time, see
+        // `trig::sin_cos2`), composed below.
+        for i in (0..n - n % 2).step_by(2) {
+            let (sq, cq) = crate::trig::sin_cos2(F2::new(q[i], q[i + 1]));
+            [sin_out[i], sin_out[i + 1]] = sq.to_array();
+            [cos_out[i], cos_out[i + 1]] = cq.to_array();
+        }
+        if n % 2 == 1 {
+            (sin_out[n - 1], cos_out[n - 1]) = crate::trig::sin_cos(q[n - 1]);
+        }
         let (mut theta, mut omega) = (0.0, 0.0);
         let (mut c, mut s) = (1.0, 0.0);
-        k.soft = true;
-        k.joint_m[0] = Vector2::zeros();
-        k.axial_vel_m_s[0] = Vector2::zeros();
         let mut moment = Vector2::zeros();
         for i in 0..n {
-            theta += q[i];
+            if ALL {
+                theta += q[i];
+                theta_out[i] = theta;
+            }
             omega += u[i];
-            k.theta_rad[i] = theta;
-            k.omega_rad_s[i] = omega;
-            let (sq, cq) = crate::trig::sin_cos(q[i]);
+            omega_out[i] = omega;
+            let (sq, cq) = (sin_out[i], cos_out[i]);
             (c, s) = (c * cq - s * sq, s * cq + c * sq);
-            k.cos[i] = c;
-            k.sin[i] = s;
-            let seg = &chain.segments[i];
+            cos_out[i] = c;
+            sin_out[i] = s;
+            let seg = &segs[i];
             let e = Vector2::new(c, s);
-            let (l, v, lam) = match self.index[i] {
-                Some(j) => (len[j], rate[j], len[j] / self.axial[j].reference_length_m),
-                None => (seg.length_m, 0.0, 1.0),
+            let (l, v, lam, thin) = match index[i] {
+                Some(j) => {
+                    let ax = &self.axial[j];
+                    let lam = len[j] * ax.inv_reference_length;
+                    let il = 1.0 / lam;
+                    soft_inertia[i] = ax.inertias(lam, il);
+                    (len[j], rate[j], lam, il.sqrt())
+                }
+                None => {
+                    soft_inertia[i] = [seg.inertia_kg_m2, 0.0, 0.0, 0.0];
+                    (seg.length_m, 0.0, 1.0, 1.0)
+                }
             };
-            k.length_m[i] = l;
-            k.length_rate_m_s[i] = v;
-            k.stretch[i] = lam;
-            k.thinning[i] = 1.0 / lam.sqrt();
+            length[i] = l;
+            length_rate[i] = v;
+            stretch[i] = lam;
+            thinning[i] = thin;
             let lc = Vector2::new(seg.com_local_m.x * lam, seg.com_local_m.y);
-            let p = k.joint_m[i];
-            k.com_m[i] = p + Vector2::new(c * lc.x - s * lc.y, s * lc.x + c * lc.y);
-            k.joint_m[i + 1] = p + e * l;
-            // ċ_k = perp(ω_k c_k − Σ_{r≤k} u_r p_r) + Σ_{j<k} v_j e_j + f_k v_k e_k.
-            moment += p * u[i];
-            let own = if self.index[i].is_some() { e * (v * lc.x / l) } else { Vector2::zeros() };
-            k.com_vel_m_s[i] = perp(k.com_m[i] * omega - moment) + k.axial_vel_m_s[i] + own;
-            k.axial_vel_m_s[i + 1] = k.axial_vel_m_s[i] + e * v;
+            let p = joint[i];
+            com[i] = p + Vector2::new(c * lc.x - s * lc.y, s * lc.x + c * lc.y);
+            joint[i + 1] = p + e * l;
+            if ALL {
+                // ċ_k = perp(ω_k c_k − Σ_{r≤k} u_r p_r) + Σ_{j<k} v_j e_j + f_k v_k e_k.
+                moment += p * u[i];
+                let own = if index[i].is_some() { e * (v * lc.x / l) } else { Vector2::zeros() };
+                com_vel[i] = perp(com[i] * omega - moment) + axial_vel[i] + own;
+            }
+            axial_vel[i + 1] = axial_vel[i] + e * v;
         }
     }
 
@@ -222,7 +310,104 @@ impl Soft {
 
     /// The mass matrix, row-major N×N with N = n + (soft segments), coordinates ordered as the
     /// speeds (angles, then lengths).
+    ///
+    /// With the suffix sums over the segments a joint carries, `S_t = Σ_{k≥t} m_k`,
+    /// `A_s = Σ_{k≥s} m_k |c_k − p_s|² + I_k` and `B_s = Σ_{k≥s} m_k (c_k − p_s)`, and the
+    /// partial velocities of the module doc, every entry is O(1) from them (for r ≤ s, angle
+    /// coordinates r, s; `L_a`, `L_b` the lengths of soft segments a ≤ b):
+    ///
+    /// * `M_{r,s} = A_s + (p_s − p_r)·B_s` (as for the rigid chain, with the current lengths
+    ///   and inertias);
+    /// * `M_{r,L_a} = cross(B_{a+1} + S_{a+1} (p_{a+1} − p_r), e_a) + m_a f_a cross(c_a − p_r, e_a)`
+    ///   for r ≤ a, and `cross(B_r, e_a)` for r > a;
+    /// * `M_{L_a,L_b} = e_a·e_b (S_{b+1} + m_b f_b)` for a < b, `S_{b+1} + m_b f_b² + μ_b` on
+    ///   the diagonal.
+    ///
+    /// O(N²), allocation-free; [`Soft::mass_matrix_reference`] (the partial velocities summed
+    /// segment by segment) is what tests compare it with.
     pub fn mass_matrix(&self, chain: &Chain, k: &Kinematics, m: &mut [f64]) {
+        with_const_n!(chain.n(), |n| self.mass_matrix_n::<true>(chain, n, self.len(), k, m))
+    }
+
+    /// [`Soft::mass_matrix`] for `n` segments, `ns` of them soft (`self.len()`; constants in
+    /// the specialized derivative); without `FULL` only the lower triangle is written (what the
+    /// factorization reads).
+    #[inline(always)]
+    pub(crate) fn mass_matrix_n<const FULL: bool>(
+        &self,
+        chain: &Chain,
+        n: usize,
+        ns: usize,
+        k: &Kinematics,
+        m: &mut [f64],
+    ) {
+        let nc = n + ns;
+        let (segs, index) = (&chain.segments[..n], &self.index[..n]);
+        let (joint, com, inertias) = (&k.joint_m[..n + 1], &k.com_m[..n], &k.soft_inertia[..n]);
+        let (cos, sin) = (&k.cos[..n], &k.sin[..n]);
+        let m = &mut m[..nc * nc];
+        // S, A and B of the previous (more distal) column, t = s + 1.
+        let (mut s_next, mut a_next, mut b_next) = (0.0, 0.0, Vector2::zeros());
+        for s in (0..n).rev() {
+            let ps = joint[s];
+            let mass = segs[s].mass_kg;
+            // A_s, B_s from A_{s+1}, B_{s+1} with d = p_{s+1} − p_s:
+            // Σ_{k>s} m_k |c_k − p_s|² = A'_{s+1} + 2 d·B_{s+1} + S_{s+1} |d|².
+            let d = joint[s + 1] - ps;
+            let dc = com[s] - ps;
+            let a =
+                a_next + 2.0 * d.dot(&b_next) + s_next * d.norm_squared() + mass * dc.norm_squared() + inertias[s][0];
+            let b = b_next + d * s_next + dc * mass;
+            for r in 0..=s {
+                let v = a + (ps - joint[r]).dot(&b);
+                if FULL {
+                    m[r * nc + s] = v;
+                }
+                m[s * nc + r] = v;
+            }
+            // Angle s against the lengths of the soft segments before it: cross(B_s, e_t).
+            for t in 0..s {
+                if let Some(jt) = index[t] {
+                    let v = cross(b, Vector2::new(cos[t], sin[t]));
+                    if FULL {
+                        m[s * nc + n + jt] = v;
+                    }
+                    m[(n + jt) * nc + s] = v;
+                }
+            }
+            if let Some(j) = index[s] {
+                let (col, f, e) = (n + j, self.axial[j].com_fraction, Vector2::new(cos[s], sin[s]));
+                let mf = mass * f;
+                // The angles r ≤ s against this length.
+                for r in 0..=s {
+                    let v = cross(b_next + (joint[s + 1] - joint[r]) * s_next, e) + mf * cross(com[s] - joint[r], e);
+                    if FULL {
+                        m[r * nc + col] = v;
+                    }
+                    m[col * nc + r] = v;
+                }
+                // This length against those of the soft segments before it (jt < j), and itself.
+                let w = s_next + mf;
+                for t in 0..s {
+                    if let Some(jt) = index[t] {
+                        let v = Vector2::new(cos[t], sin[t]).dot(&e) * w;
+                        if FULL {
+                            m[(n + jt) * nc + col] = v;
+                        }
+                        m[col * nc + n + jt] = v;
+                    }
+                }
+                m[col * nc + col] = s_next + mf * f + inertias[s][2];
+            }
+            s_next += mass;
+            (a_next, b_next) = (a, b);
+        }
+    }
+
+    /// The mass matrix from the partial velocities, summed segment by segment: O(n·N²), the
+    /// definition [`Soft::mass_matrix`] is checked against.
+    #[cfg(test)]
+    pub(crate) fn mass_matrix_reference(&self, chain: &Chain, k: &Kinematics, m: &mut [f64]) {
         let n = chain.n();
         let nn = n + self.len();
         m[..nn * nn].fill(0.0);
@@ -280,37 +465,45 @@ impl Soft {
     /// Adds the generalized inertia forces at zero generalized accelerations and gravity to
     /// `q_gen` (length N).
     pub fn add_bias_and_gravity(&self, chain: &Chain, k: &mut Kinematics, q_gen: &mut [f64]) {
-        let n = chain.n();
+        with_const_n!(chain.n(), |n| self.add_bias_and_gravity_n(chain, n, k, q_gen))
+    }
+
+    #[inline(always)]
+    pub(crate) fn add_bias_and_gravity_n(&self, chain: &Chain, n: usize, k: &mut Kinematics, q_gen: &mut [f64]) {
         let g = chain.gravity_m_s2;
+        let (segs, index) = (&chain.segments[..n], &self.index[..n]);
+        let (omega, cos, sin) = (&k.omega_rad_s[..n], &k.cos[..n], &k.sin[..n]);
+        let (joint, com, rate, inertias) =
+            (&k.joint_m[..n + 1], &k.com_m[..n], &k.length_rate_m_s[..n], &k.soft_inertia[..n]);
+        let force = &mut k.force_n[..n];
         let mut a_prox = Vector2::zeros();
         for b in 0..n {
-            let w = k.omega_rad_s[b];
-            let e = Vector2::new(k.cos[b], k.sin[b]);
-            let v = k.length_rate_m_s[b];
-            let mut a_b = a_prox - (k.com_m[b] - k.joint_m[b]) * (w * w);
-            if let Some(j) = self.index[b] {
+            let w = omega[b];
+            let e = Vector2::new(cos[b], sin[b]);
+            let v = rate[b];
+            let mut a_b = a_prox - (com[b] - joint[b]) * (w * w);
+            if let Some(j) = index[b] {
                 a_b += perp(e) * (2.0 * self.axial[j].com_fraction * v * w);
             }
-            k.force_n[b] = (g - a_b) * chain.segments[b].mass_kg;
-            a_prox += perp(e) * (2.0 * v * w) - (k.joint_m[b + 1] - k.joint_m[b]) * (w * w);
+            force[b] = (g - a_b) * segs[b].mass_kg;
+            a_prox += perp(e) * (2.0 * v * w) - (joint[b + 1] - joint[b]) * (w * w);
         }
         let mut f_sum = Vector2::zeros();
         let mut moment_sum = 0.0;
         let mut internal = 0.0;
         for r in (0..n).rev() {
-            let f_r = k.force_n[r];
-            if let Some(j) = self.index[r] {
+            let f_r = force[r];
+            if let Some(j) = index[r] {
                 let ax = &self.axial[j];
-                let e = Vector2::new(k.cos[r], k.sin[r]);
-                let (w, v) = (k.omega_rad_s[r], k.length_rate_m_s[r]);
-                let (_, di) = ax.inertia(k.stretch[r]);
-                let (_, dmu) = ax.deformation_inertia(k.stretch[r]);
+                let e = Vector2::new(cos[r], sin[r]);
+                let (w, v) = (omega[r], rate[r]);
+                let [_, di, _, dmu] = inertias[r];
                 q_gen[n + j] += e.dot(&(f_sum + f_r * ax.com_fraction)) + 0.5 * di * w * w - 0.5 * dmu * v * v;
                 internal += di * v * w;
             }
             f_sum += f_r;
-            moment_sum += cross(k.com_m[r], f_r);
-            q_gen[r] += moment_sum - cross(k.joint_m[r], f_sum) - internal;
+            moment_sum += cross(com[r], f_r);
+            q_gen[r] += moment_sum - cross(joint[r], f_sum) - internal;
         }
     }
 
@@ -646,6 +839,247 @@ mod tests {
         assert!(m.passes_symphysis_s.is_finite() && m.passes_symphysis_s < 0.08, "{m:?}");
         assert!(m.min_length_before_symphysis <= 0.90, "{m:?}");
         assert!(m.min_length_s < m.passes_symphysis_s, "{m:?}");
+    }
+
+    /// dy/dt of a soft plant by the general path the specialized one replaces: the mass matrix
+    /// from the partial velocities, nalgebra-checked Cholesky, each muscle's length gradient from
+    /// a second walk of its path, and the mouth's full contact scan with the length forces
+    /// added from its recorded points.
+    fn reference_derivative(model: &Model, y: &[f64], s: &mut crate::model::Scratch, dy: &mut [f64]) {
+        let soft = model.soft.as_ref().unwrap();
+        let (n, m, ns) = (model.n_segments(), model.n_muscles(), soft.len());
+        let (l0, nc) = (2 * n + m, n + ns);
+        let (q, u, act) = (&y[..n], &y[n..2 * n], &y[2 * n..l0]);
+        let (len, rate) = (&y[l0..l0 + ns], &y[l0 + ns..l0 + 2 * ns]);
+        soft.kinematics(&model.chain, q, u, len, rate, &mut s.kin);
+        let mut g = vec![0.0; nc];
+        g[0] += s.jaw_torque_n_m;
+        for l in &model.limits {
+            g[l.joint] += l.torque_n_m(q[l.joint], u[l.joint]);
+        }
+        for (j, ax) in soft.axial.iter().enumerate() {
+            let out = ax.forces(len[j], rate[j]);
+            g[n + j] += out.stop_force_n - out.tissue_force_n;
+        }
+        let hyoid_muscle = model.hyoid.as_ref().map(|h| h.muscle);
+        for (j, mus) in model.muscles.iter().enumerate() {
+            let (mut dq, mut dl) = (vec![0.0; n], vec![0.0; ns]);
+            let shift = if hyoid_muscle == Some(j) { s.hyoid_offset_m } else { Vector2::zeros() };
+            let mut dir = Vector2::zeros();
+            let length = mus.path_shifted_n(n, &s.kin, shift, &mut dq, &mut dir);
+            mus.length_gradient(&s.kin, soft, shift, &mut dl);
+            let mut velocity: f64 = dq.iter().zip(u).map(|(a, b)| a * b).sum::<f64>()
+                + dl.iter().zip(rate).map(|(a, b)| a * b).sum::<f64>();
+            if hyoid_muscle == Some(j) {
+                velocity -= dir.dot(&s.hyoid_velocity_m_s);
+            }
+            let f = mus.force(act[j], length, velocity).force_n;
+            g.iter_mut().zip(dq.iter().chain(&dl)).for_each(|(gr, d)| *gr -= f * d);
+            dy[2 * n + j] = crate::muscle::activation_rate(&mus.activation, s.muscle[j].excitation, act[j]);
+        }
+        if let Some(mouth) = &model.mouth {
+            mouth.apply(&s.kin, u, &mut s.contact, &mut g[..n]);
+            soft.add_contact_forces(&s.kin, mouth, &s.contact, &mut g[n..]);
+        }
+        soft.add_bias_and_gravity(&model.chain, &mut s.kin, &mut g);
+        let mut mass = vec![0.0; nc * nc];
+        soft.mass_matrix_reference(&model.chain, &s.kin, &mut mass);
+        assert!(crate::linalg::cholesky_solve_in_place(&mut mass, &mut g, nc));
+        dy[..n].copy_from_slice(u);
+        dy[n..2 * n].copy_from_slice(&g[..n]);
+        dy[l0..l0 + ns].copy_from_slice(rate);
+        dy[l0 + ns..l0 + 2 * ns].copy_from_slice(&g[n..]);
+    }
+
+    /// The largest deviation of the specialized derivative from [`reference_derivative`] over
+    /// the states `ys` (taken in order, so the contacts' feature lists carry over), each
+    /// component relative to its largest magnitude over the states; and how many states touched.
+    fn deviation_from_reference(model: &Model, ys: &[(f64, Vec<f64>)]) -> (f64, usize) {
+        let inputs = crate::actuation::OpenLoop::default_strike(&model.params);
+        let (mut fast, mut general) = (model.scratch(), model.scratch());
+        let len = model.state_len();
+        let mut rows = Vec::new();
+        let mut touched = 0;
+        for (t, y) in ys {
+            let (mut a, mut b) = (vec![0.0; len], vec![0.0; len]);
+            model.derivative(*t, y, &inputs, &mut fast, &mut a);
+            model.load_inputs(*t, &inputs, &mut general);
+            reference_derivative(model, y, &mut general, &mut b);
+            touched += usize::from(!general.contact.points.is_empty());
+            rows.push((a, b));
+        }
+        let scale: Vec<f64> =
+            (0..len).map(|c| rows.iter().map(|(_, b)| b[c].abs()).fold(f64::MIN_POSITIVE, f64::max)).collect();
+        let worst = rows
+            .iter()
+            .flat_map(|(a, b)| (0..len).map(move |c| (a[c] - b[c]).abs()))
+            .zip((0..ys.len()).flat_map(|_| scale.iter()))
+            .map(|(d, sc)| d / sc)
+            .fold(0.0, f64::max);
+        (worst, touched)
+    }
+
+    /// Every state of a preset's default strike (RK4 at 0.1 ms, every substep), in order.
+    fn strike_states(model: &Model, duration_s: f64) -> Vec<(f64, Vec<f64>)> {
+        use crate::sim::{simulate, SimOptions};
+        let mut opts = SimOptions::new(model.params.strike.start_time_s, duration_s);
+        opts.output_rate_hz = 1e4;
+        let mut inputs = crate::actuation::OpenLoop::default_strike(&model.params);
+        let t = simulate(model, &mut inputs, &model.initial_state(), &opts).unwrap();
+        let (n, m, ns) = (model.n_segments(), model.n_muscles(), model.n_soft());
+        (0..t.len())
+            .map(|i| {
+                let mut y = Vec::with_capacity(model.state_len());
+                y.extend_from_slice(&t.q[i * n..(i + 1) * n]);
+                y.extend_from_slice(&t.u[i * n..(i + 1) * n]);
+                y.extend_from_slice(&t.activation[i * m..(i + 1) * m]);
+                y.extend_from_slice(&t.soft_length_m[i * ns..(i + 1) * ns]);
+                y.extend_from_slice(&t.soft_length_rate_m_s[i * ns..(i + 1) * ns]);
+                (t.time_s[i], y)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn specialized_soft_derivative_matches_the_general_path_over_a_strike() {
+        let model = Model::preset("litoria-caerulea-soft").unwrap();
+        let (worst, touched) = deviation_from_reference(&model, &strike_states(&model, 0.2));
+        assert!(worst < 1e-12, "largest relative deviation {worst:e}");
+        assert!(touched > 100, "only {touched} states in contact");
+        // A layout the specialization does not cover (one soft segment of three), through
+        // contacts with a stiffer tissue.
+        let mut p = soft_litoria(4200.0);
+        p.segments[1].axial = None;
+        p.segments[3].axial = None;
+        let model = Model::new(p).unwrap();
+        let (worst, touched) = deviation_from_reference(&model, &strike_states(&model, 0.2));
+        assert!(worst < 1e-12, "one soft segment: largest relative deviation {worst:e}");
+        assert!(touched > 100, "one soft segment: only {touched} states in contact");
+    }
+
+    #[test]
+    fn soft_contacts_with_feature_lists_give_the_full_scans_forces_bit_for_bit() {
+        let model = Model::preset("litoria-caerulea-soft").unwrap();
+        let (soft, mouth) = (model.soft.as_ref().unwrap(), model.mouth.as_ref().unwrap());
+        let contact = soft.contact.as_ref().unwrap();
+        let (n, nc) = (model.n_segments(), model.n_coordinates());
+        let (mut s, mut fast, mut fast_rec) = (model.scratch(), model.scratch(), model.scratch());
+        let (mut touching, mut quiet) = (0, 0);
+        for (_, y) in strike_states(&model, 0.2) {
+            let l0 = 2 * n + model.n_muscles();
+            let u = &y[n..2 * n];
+            soft.kinematics(&model.chain, &y[..n], u, &y[l0..l0 + 3], &y[l0 + 3..l0 + 6], &mut s.kin);
+            let mut want = vec![0.0; nc];
+            mouth.apply(&s.kin, u, &mut s.contact, &mut want[..n]);
+            soft.add_contact_forces(&s.kin, mouth, &s.contact, &mut want[n..]);
+            let (mut got, mut got_rec) = (vec![0.0; nc], vec![0.0; nc]);
+            contact.apply::<false>(&s.kin, u, soft, &mut fast.soft_contact, &mut fast.contact, &mut got);
+            contact.apply::<true>(&s.kin, u, soft, &mut fast_rec.soft_contact, &mut fast_rec.contact, &mut got_rec);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want));
+            assert_eq!(bits(&got_rec), bits(&want));
+            assert_eq!(fast_rec.contact.points, s.contact.points);
+            assert_eq!(fast_rec.contact.bone_force_n, s.contact.bone_force_n);
+            assert_eq!(fast_rec.contact.bone_depth_m, s.contact.bone_depth_m);
+            assert_eq!(fast_rec.contact.generalized_force_n_m, s.contact.generalized_force_n_m);
+            if s.contact.points.is_empty() {
+                quiet += 1;
+            } else {
+                touching += 1;
+            }
+        }
+        assert!(touching > 100 && quiet > 100, "{touching} states touching, {quiet} quiet");
+    }
+
+    #[test]
+    fn fused_muscle_path_gives_the_separate_length_gradient_bit_for_bit() {
+        let model = Model::new(soft_litoria(4200.0)).unwrap();
+        let soft = model.soft.as_ref().unwrap();
+        let mut s = model.scratch();
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..5_000 {
+            let q: Vec<f64> = (0..4).map(|_| (2.0 * next() - 1.0) * 3.5).collect();
+            let lens: Vec<f64> = [0.004, 0.005, 0.005].iter().map(|l| l * (0.5 + next())).collect();
+            let shift = Vector2::new(next() - 0.5, next() - 0.5) * 0.004;
+            soft.kinematics(&model.chain, &q, &[0.0; 4], &lens, &[0.0; 3], &mut s.kin);
+            for mus in &model.muscles {
+                let (mut g, mut g2, mut gl, mut gl2) = ([0.0; 4], [0.0; 4], [0.0; 3], [0.0; 3]);
+                let (mut dir, mut dir2) = (Vector2::zeros(), Vector2::zeros());
+                let l = mus.path_soft_n(4, &s.kin, soft, shift, &mut g, &mut gl, &mut dir);
+                let l2 = mus.path_shifted_n(4, &s.kin, shift, &mut g2, &mut dir2);
+                mus.length_gradient(&s.kin, soft, shift, &mut gl2);
+                assert_eq!(l.to_bits(), l2.to_bits());
+                assert_eq!(g.map(f64::to_bits), g2.map(f64::to_bits));
+                assert_eq!(gl.map(f64::to_bits), gl2.map(f64::to_bits), "{} q={q:?}", mus.name);
+                assert_eq!((dir.x.to_bits(), dir.y.to_bits()), (dir2.x.to_bits(), dir2.y.to_bits()));
+            }
+        }
+    }
+
+    #[test]
+    fn mass_matrix_matches_the_partial_velocity_sums_for_every_layout() {
+        // Every subset of the four segments soft (the jaw too, without a mouth).
+        for mask in 1..16u32 {
+            let mut p = PlantParams::preset("mallett-2001").unwrap();
+            for (i, s) in p.segments.iter_mut().enumerate() {
+                if mask & (1 << i) != 0 {
+                    s.shape = Some(Shape::Cylinder { radius_m: 0.0015 });
+                    s.inertia_kg_m2 = None;
+                    s.axial = Some(AxialParams {
+                        youngs_modulus_pa: 4200.0,
+                        viscosity_pa_s: 0.0,
+                        rest_length_m: None,
+                        min_length_m: 0.2 * s.length_m,
+                        max_length_m: 5.0 * s.length_m,
+                        stop_stiffness_n_per_m: 200.0,
+                        stop_damping_n_s_per_m: 0.0,
+                        stop_damping_ramp_m: 1e-5,
+                    });
+                }
+            }
+            let model = Model::new(p).unwrap();
+            let soft = model.soft.as_ref().unwrap();
+            let (n, ns) = (4, soft.len());
+            let nc = n + ns;
+            let mut s = model.scratch();
+            for trial in 0..50 {
+                let x = trial as f64;
+                let q: Vec<f64> = (0..n).map(|i| (1.3 * x + 0.7 * i as f64).sin() * 3.0).collect();
+                let lens: Vec<f64> = soft
+                    .axial
+                    .iter()
+                    .map(|a| a.reference_length_m * (1.0 + 0.6 * (x + a.segment as f64).cos()))
+                    .collect();
+                soft.kinematics(&model.chain, &q, &[0.0; 4], &lens, &vec![0.0; ns], &mut s.kin);
+                let (mut fast, mut reference) = (vec![0.0; nc * nc], vec![0.0; nc * nc]);
+                soft.mass_matrix(&model.chain, &s.kin, &mut fast);
+                soft.mass_matrix_reference(&model.chain, &s.kin, &mut reference);
+                let scale = reference.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                for (a, b) in fast.iter().zip(&reference) {
+                    assert!((a - b).abs() < 1e-13 * scale, "mask {mask:b}: {a} vs {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn inertias_without_divisions_match_the_definitions() {
+        let model = bare_soft(0.0, false);
+        for ax in &model.soft.as_ref().unwrap().axial {
+            for lam in [0.2, 0.5, 0.9, 1.0, 1.3, 2.0, 4.7] {
+                let [i, di, mu, dmu] = ax.inertias(lam, 1.0 / lam);
+                let ((i0, di0), (mu0, dmu0)) = (ax.inertia(lam), ax.deformation_inertia(lam));
+                for (a, b) in [(i, i0), (di, di0), (mu, mu0), (dmu, dmu0)] {
+                    assert!((a - b).abs() <= 1e-14 * b.abs(), "λ = {lam}: {a} vs {b}");
+                }
+            }
+        }
     }
 
     #[test]
