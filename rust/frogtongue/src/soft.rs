@@ -544,7 +544,7 @@ impl Soft {
         if s + 1 < body {
             e
         } else {
-            e * (x_ref / self.axial[j].reference_length_m)
+            e * (x_ref * self.axial[j].inv_reference_length)
         }
     }
 
