@@ -1965,7 +1965,7 @@ mod tests {
         }
         // The thinned segments are in the geometry.
         let g = b.geometry(0);
-        assert_eq!(g.segment_thinning[1], 1.0 / 1.3f64.sqrt());
+        assert!((g.segment_thinning[1] - 1.0 / 1.3f64.sqrt()).abs() < 1e-15, "{}", g.segment_thinning[1]);
         assert!((g.joint_xy_m[4][0] - tip[0]).abs() < 1e-15 && (g.joint_xy_m[4][1] - tip[1]).abs() < 1e-15);
     }
 
