@@ -11,7 +11,8 @@ from frogtongue import InputError, ParameterError, Plant
 
 def test_presets_are_listed_and_load():
     assert set(frogtongue.PRESETS) == {"litoria-caerulea", "L-1", "L-2", "L-3", "mallett-2001", "mallett-2001-L-1",
-                                       "mallett-2001-L-2", "mallett-2001-L-3", "litoria-caerulea-soft"}
+                                       "mallett-2001-L-2", "mallett-2001-L-3", "litoria-caerulea-soft",
+                                       "rana-pipiens"}
     for name in frogtongue.PRESETS:
         p = Plant.preset(name)
         assert p.n_segments == 4

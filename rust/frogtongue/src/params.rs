@@ -533,7 +533,7 @@ pub const PRESET_NAMES: [&str; 8] = [
 /// The presets with soft tongue segments (docs/model.md §8), loaded by [`PlantParams::preset`]
 /// like the others. Kept apart from [`PRESET_NAMES`] (the rigid plants) so that code and tests
 /// written for the rigid state layout keep iterating that list.
-pub const SOFT_PRESET_NAMES: [&str; 1] = ["litoria-caerulea-soft"];
+pub const SOFT_PRESET_NAMES: [&str; 2] = ["litoria-caerulea-soft", "rana-pipiens"];
 
 /// Every shipped preset: the rigid ones, then the soft ones.
 pub fn all_preset_names() -> Vec<&'static str> {
@@ -541,6 +541,7 @@ pub fn all_preset_names() -> Vec<&'static str> {
 }
 
 const PRESET_LITORIA_SOFT: &str = include_str!("../presets/litoria-caerulea-soft.toml");
+const PRESET_RANA: &str = include_str!("../presets/rana-pipiens.toml");
 
 const PRESET_DEFAULT: &str = include_str!("../presets/litoria-caerulea.toml");
 const PRESET_L1: &str = include_str!("../presets/L-1.toml");
@@ -564,6 +565,7 @@ impl PlantParams {
             "mallett-2001-L-2" => PRESET_MALLETT_L2,
             "mallett-2001-L-3" => PRESET_MALLETT_L3,
             "litoria-caerulea-soft" => PRESET_LITORIA_SOFT,
+            "rana-pipiens" => PRESET_RANA,
             _ => {
                 return Err(ParameterError::UnknownPreset {
                     name: name.to_string(),

@@ -678,9 +678,23 @@ pub struct StrikeMetrics {
     pub peak_length_s: f64,
     /// Largest distance of the tongue tip from the jaw tip (the symphysis).
     pub reach_m: f64,
+    /// Protraction distance: how far the tip gets in front of the resting jaw tip, along the
+    /// head's x axis (the capture cycle's reach, docs/model.md §7.4).
+    pub protraction_m: f64,
     /// Peak tongue-tip acceleration in the head frame (second differences at the 0.1 ms step), in g.
     pub peak_tip_acceleration_g: f64,
     pub peak_gape_deg: f64,
+    /// Time of the peak gape.
+    pub peak_gape_s: f64,
+    /// Deepest geometric penetration of any tongue capsule into bone over the strike (0 without
+    /// a mouth), sampled at every step.
+    pub max_depth_m: f64,
+    /// First time after the peak gape that the mouth is shut (gape ≤ 1°) with every tongue joint
+    /// behind the resting jaw tip (+0.1 mm) and above the lower jaw's lowest bone outline point
+    /// (the chin): the tongue back in the mouth; NaN if never.
+    pub shut_inside_s: f64,
+    /// Whether the mouth is shut with the tongue inside (as for `shut_inside_s`) at the end of the run.
+    pub inside_at_end: bool,
 }
 
 /// Simulate the preset's default strike for `duration_s` (RK4 at the default step, every step
@@ -707,8 +721,28 @@ pub fn strike_metrics(model: &crate::model::Model, duration_s: f64) -> Result<St
     };
     let jaw_len = model.params.segments[0].length_m;
     let (mut passes, mut min_l, mut min_t, mut peak_l, mut peak_t) = (f64::NAN, f64::INFINITY, f64::NAN, 0.0, f64::NAN);
-    let (mut reach, mut acc, mut gape): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    let (mut reach, mut acc, mut gape, mut gape_t): (f64, f64, f64, f64) = (0.0, 0.0, 0.0, f64::NAN);
+    let (mut depth, mut protraction, mut shut) = (0.0f64, 0.0f64, Vec::with_capacity(t.len()));
+    let mut scratch = model.scratch();
+    // Inside the closed mouth: behind the resting jaw tip and above the lower jaw's lowest
+    // outline point (the chin), in the jaw frame (= head frame at gape 0).
+    let floor_m = model
+        .params
+        .bones
+        .iter()
+        .filter(|b| b.body == model.params.segments[0].name)
+        .flat_map(|b| b.outline_m.iter().map(|v| v[1]))
+        .fold(f64::INFINITY, f64::min);
+    let floor_m = if floor_m.is_finite() { floor_m } else { f64::NEG_INFINITY };
     for i in 0..t.len() {
+        if let Some(mouth) = &model.mouth {
+            let q: Vec<f64> = t.row(&t.q, i).iter().chain(t.row(&t.soft_length_m, i)).copied().collect();
+            let u: Vec<f64> = t.row(&t.u, i).iter().chain(t.row(&t.soft_length_rate_m_s, i)).copied().collect();
+            model.coordinate_kinematics(&q, &u, &mut scratch);
+            depth = depth.max(mouth.deepest_penetration_m(&scratch.kin, 1e-4));
+        }
+        let j = t.row(&t.joint_xy_m, i);
+        shut.push(t.gape_deg[i] <= 1.0 && (2..=n).all(|p| j[2 * p] < jaw_len + 1e-4 && j[2 * p + 1] > floor_m));
         let tip = t.row(&t.tongue_tip_xy_m, i);
         let jaw_tip = t.row(&t.jaw_tip_xy_m, i);
         let th = t.row(&t.theta_rad, i)[0];
@@ -724,7 +758,10 @@ pub fn strike_metrics(model: &crate::model::Model, duration_s: f64) -> Result<St
             (peak_l, peak_t) = (l, t.time_s[i]);
         }
         reach = reach.max(((tip[0] - jaw_tip[0]).powi(2) + (tip[1] - jaw_tip[1]).powi(2)).sqrt());
-        gape = gape.max(t.gape_deg[i]);
+        protraction = protraction.max(tip[0] - jaw_len);
+        if t.gape_deg[i] > gape {
+            (gape, gape_t) = (t.gape_deg[i], t.time_s[i]);
+        }
         if i > 0 && i + 1 < t.len() {
             let (a, b) = (t.row(&t.tongue_tip_xy_m, i - 1), t.row(&t.tongue_tip_xy_m, i + 1));
             let ax = (b[0] - 2.0 * tip[0] + a[0]) / (dt * dt);
@@ -732,6 +769,8 @@ pub fn strike_metrics(model: &crate::model::Model, duration_s: f64) -> Result<St
             acc = acc.max((ax * ax + ay * ay).sqrt() / 9.81);
         }
     }
+    let shut_inside = (0..t.len()).find(|&i| t.time_s[i] > gape_t && shut[i]).map_or(f64::NAN, |i| t.time_s[i]);
+    let inside_at_end = shut.last().copied().unwrap_or(false);
     Ok(StrikeMetrics {
         rest_length_m: rest,
         passes_symphysis_s: passes,
@@ -740,7 +779,12 @@ pub fn strike_metrics(model: &crate::model::Model, duration_s: f64) -> Result<St
         peak_length: peak_l / rest,
         peak_length_s: peak_t,
         reach_m: reach,
+        protraction_m: protraction,
         peak_tip_acceleration_g: acc,
         peak_gape_deg: gape,
+        peak_gape_s: gape_t,
+        max_depth_m: depth,
+        shut_inside_s: shut_inside,
+        inside_at_end,
     })
 }
