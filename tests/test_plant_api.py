@@ -12,7 +12,7 @@ from frogtongue import InputError, ParameterError, Plant
 def test_presets_are_listed_and_load():
     assert set(frogtongue.PRESETS) == {"litoria-caerulea", "L-1", "L-2", "L-3", "mallett-2001", "mallett-2001-L-1",
                                        "mallett-2001-L-2", "mallett-2001-L-3", "litoria-caerulea-soft",
-                                       "rana-pipiens"}
+                                       "rana-pipiens", "bufo-marinus"}
     for name in frogtongue.PRESETS:
         p = Plant.preset(name)
         assert p.n_segments == 4
@@ -107,7 +107,7 @@ def test_unknown_field_is_rejected(plant):
 
 def test_unknown_preset_lists_the_presets():
     with pytest.raises(ParameterError, match="litoria-caerulea"):
-        Plant.preset("bufo-marinus")
+        Plant.preset("bufo-alvarius")
 
 
 def test_mass_matrix_is_symmetric_positive_definite(plant, rng):

@@ -533,7 +533,7 @@ pub const PRESET_NAMES: [&str; 8] = [
 /// The presets with soft tongue segments (docs/model.md §8), loaded by [`PlantParams::preset`]
 /// like the others. Kept apart from [`PRESET_NAMES`] (the rigid plants) so that code and tests
 /// written for the rigid state layout keep iterating that list.
-pub const SOFT_PRESET_NAMES: [&str; 2] = ["litoria-caerulea-soft", "rana-pipiens"];
+pub const SOFT_PRESET_NAMES: [&str; 3] = ["litoria-caerulea-soft", "rana-pipiens", "bufo-marinus"];
 
 /// Every shipped preset: the rigid ones, then the soft ones.
 pub fn all_preset_names() -> Vec<&'static str> {
@@ -542,6 +542,7 @@ pub fn all_preset_names() -> Vec<&'static str> {
 
 const PRESET_LITORIA_SOFT: &str = include_str!("../presets/litoria-caerulea-soft.toml");
 const PRESET_RANA: &str = include_str!("../presets/rana-pipiens.toml");
+const PRESET_BUFO: &str = include_str!("../presets/bufo-marinus.toml");
 
 const PRESET_DEFAULT: &str = include_str!("../presets/litoria-caerulea.toml");
 const PRESET_L1: &str = include_str!("../presets/L-1.toml");
@@ -566,6 +567,7 @@ impl PlantParams {
             "mallett-2001-L-3" => PRESET_MALLETT_L3,
             "litoria-caerulea-soft" => PRESET_LITORIA_SOFT,
             "rana-pipiens" => PRESET_RANA,
+            "bufo-marinus" => PRESET_BUFO,
             _ => {
                 return Err(ParameterError::UnknownPreset {
                     name: name.to_string(),

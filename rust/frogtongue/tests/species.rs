@@ -30,6 +30,24 @@ fn rana_pipiens_tongue_stretches_to_120_to_140_percent_under_its_own_momentum() 
 }
 
 #[test]
+fn bufo_marinus_shortens_first_then_stretches_to_160_to_200_percent_and_reaches_2_cm() {
+    let m = metrics("bufo-marinus");
+    // Noel et al. 2017: the cane toad tongue extends to ~180 % of its length.
+    assert!((1.60..=2.00).contains(&m.peak_length), "{m:?}");
+    // Nishikawa & Cannatella 1991: protraction ~2 cm in Bufo marinus (here within 25 %).
+    assert!((0.015..=0.025).contains(&m.protraction_m), "{m:?}");
+    // Nishikawa & Gans 1996: tip accelerations above 31 g.
+    assert!(m.peak_tip_acceleration_g > 30.0, "{m:?}");
+    // Their two phases: the tongue first shortens (at least 3 % before it passes over the
+    // symphysis), then elongates under its own momentum after it has passed.
+    assert!(m.min_length_before_symphysis < 0.97 && m.min_length_s < m.passes_symphysis_s, "{m:?}");
+    assert!(m.peak_length_s > m.passes_symphysis_s, "{m:?}");
+    // The mouth is not broken: no tongue point deeper than 0.2 mm into bone. (The tongue is
+    // not back in the shut mouth at the end of this strike: docs/model.md §8.)
+    assert!(m.max_depth_m < 2e-4, "{m:?}");
+}
+
+#[test]
 fn the_mechanical_puller_stays_a_puller() {
     // litoria-caerulea-soft's tongue is pulled, not flung: it never stretches like the
     // elongators' (its GG shortening target is a soft.rs test).
