@@ -99,7 +99,9 @@ class Plant:
     def preset(cls, name: str = "litoria-caerulea") -> "Plant":
         """A shipped parameter set (:data:`PRESETS`): ``"litoria-caerulea"`` (default, ~30 g, with
         the mouth and moving hyoid) and its scaled individuals ``"L-1"``, ``"L-2"``, ``"L-3"``;
-        ``"mallett-2001"`` (the 2001 model) and ``"mallett-2001-L-1"``..``"-L-3"``."""
+        ``"mallett-2001"`` (the 2001 model) and ``"mallett-2001-L-1"``..``"-L-3"``; with a soft
+        tongue (docs/model.md §8) ``"litoria-caerulea-soft"`` (the mechanical puller) and the
+        inertial elongators ``"rana-pipiens"`` and ``"bufo-marinus"``."""
         return cls(_native.NativePlant.preset(str(name)))
 
     def scaled_to_body_mass(self, body_mass_kg: float, *, dynamic: bool, name: Optional[str] = None) -> "Plant":
