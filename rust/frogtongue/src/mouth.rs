@@ -494,7 +494,13 @@ impl Mouth {
             snapshot: Snapshot {
                 joint_m: vec![Vector2::zeros(); n + 1],
                 frame: vec![(1.0, 0.0, Vector2::zeros(), 0.0); self.bones.len()],
-                slack_m: vec![f64::NEG_INFINITY; self.bones.len()],
+                // A bone that no capsule can touch never needs a check (+∞); the others start
+                // unchecked (−∞).
+                slack_m: self
+                    .bones
+                    .iter()
+                    .map(|b| if b.joints.0 > b.joints.1 { f64::INFINITY } else { f64::NEG_INFINITY })
+                    .collect(),
                 quiet: false,
             },
             moved_m: vec![0.0; self.bones.len()],
