@@ -24,7 +24,19 @@ fn min_of(rounds: usize, reps: usize, mut f: impl FnMut()) -> f64 {
 
 fn main() {
     let mouth_model = Model::preset("litoria-caerulea").unwrap();
-    let mallett = Model::preset("mallett-2001").unwrap();
+    let mut mallett = Model::preset("mallett-2001").unwrap();
+    // TIME_CONTACTS_STRIP=hyoid|mouth: the "mallett" kernels time the mouth plant without its
+    // hyoid or without its bones instead (what each costs).
+    if let Ok(strip) = std::env::var("TIME_CONTACTS_STRIP") {
+        let mut p = mouth_model.params.clone();
+        if strip == "hyoid" {
+            p.hyoid = None;
+        } else {
+            p.bones.clear();
+            p.contact = None;
+        }
+        mallett = Model::new(p).unwrap();
+    }
     let mut opts = SimOptions::new(mouth_model.params.strike.start_time_s, 0.2);
     opts.output_rate_hz = 1e4;
     let traj =

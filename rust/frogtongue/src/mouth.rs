@@ -347,6 +347,9 @@ pub struct ContactScratch {
     snapshot: Snapshot,
     /// Per bone: the bound of [`Snapshot::moved`] (scratch).
     moved_m: Vec<f64>,
+    /// Σ_{r<j} u_r and Σ_{r<j} u_r·p_r for j = 0..=n (scratch: the contact velocities).
+    rate_sum: Vec<f64>,
+    moment_sum_m: Vec<Vector2<f64>>,
 }
 
 /// Where the tongue was when every bone's list was last checked exactly (the cheap first check
@@ -388,7 +391,8 @@ impl Snapshot {
         // The largest squared displacement, and their sum (only to carry a NaN).
         let (mut moved2, mut sum2): (f64, f64) = (0.0, 0.0);
         let (now, then) = (&k.joint_m[..n + 1], &self.joint_m[..n + 1]);
-        for j in 0..=n {
+        // Joint 0 (the jaw joint) is the fixed origin.
+        for j in 1..n + 1 {
             let d2 = (now[j] - then[j]).norm_squared();
             moved2 = moved2.max(d2);
             sum2 += d2;
@@ -504,6 +508,8 @@ impl Mouth {
                 quiet: false,
             },
             moved_m: vec![0.0; self.bones.len()],
+            rate_sum: vec![0.0; n + 1],
+            moment_sum_m: vec![Vector2::zeros(); n + 1],
         }
     }
 
@@ -546,6 +552,23 @@ impl Mouth {
         cs: &mut ContactScratch,
         gen_force: &mut [f64],
     ) {
+        if k.soft {
+            self.apply_kind::<RECORD, true>(k, u, cs, gen_force)
+        } else {
+            self.apply_kind::<RECORD, false>(k, u, cs, gen_force)
+        }
+    }
+
+    /// [`Mouth::apply_to`] for rigid (`SOFT` false: feature lists, the snapshot) or soft
+    /// kinematics (every evaluation a full scan).
+    #[inline(always)]
+    fn apply_kind<const RECORD: bool, const SOFT: bool>(
+        &self,
+        k: &Kinematics,
+        u: &[f64],
+        cs: &mut ContactScratch,
+        gen_force: &mut [f64],
+    ) {
         let n = u.len();
         let ContactScratch {
             points,
@@ -556,6 +579,8 @@ impl Mouth {
             cache,
             snapshot,
             moved_m,
+            rate_sum,
+            moment_sum_m,
         } = cs;
         if RECORD {
             points.clear();
@@ -564,8 +589,7 @@ impl Mouth {
             generalized_force_n_m[..n].fill(0.0);
         }
         // Soft segments thin as they stretch: their radius changes, so they take the full scan.
-        let soft = k.soft;
-        if !soft {
+        if !SOFT {
             snapshot.moved(n, k, &self.bones, moved_m);
             // The quiet path: no bone had a feature near at the snapshot, and none can have
             // come near one since.
@@ -577,6 +601,9 @@ impl Mouth {
         // constant), skipping those a bone or contact does not involve.
         let joint = &k.joint_m[..n + 1];
         let (u, gen_force) = (&u[..n], &mut gen_force[..n]);
+        let (rate_sum, moment_sum_m) = (&mut rate_sum[..n + 1], &mut moment_sum_m[..n + 1]);
+        // The sums Σ_{r<j} u_r and Σ_{r<j} u_r·p_r, formed at the first contact.
+        let mut sums = false;
         // Whether a bone's list was checked exactly here (then the snapshot moves here).
         let mut retake = false;
         let bones = self.bones.iter().zip(cache.iter_mut()).zip(moved_m.iter_mut().zip(snapshot.slack_m.iter_mut()));
@@ -591,19 +618,33 @@ impl Mouth {
             let frame = Frame::of(k, bone.body);
             // The cheap check first: the snapshot's bound against the slack the list had there
             // (strict, and false for NaN); else the exact check in the bone's frame.
-            let cheap = *bound < *slack && !soft;
+            let cheap = !SOFT && *bound < *slack;
             let exact = !cheap;
             let local = &mut local_m[..n + 1];
-            if !ground && (exact || !fc.features.is_empty()) {
-                for j in 1..=n {
-                    local[j] = frame.to_local(joint[j]);
+            if !ground {
+                if exact {
+                    for j in 1..=n {
+                        local[j] = frame.to_local(joint[j]);
+                    }
+                } else {
+                    // Past the cheap check only the joints a listed feature reads.
+                    for f in &fc.features {
+                        match *f {
+                            Feature::EndEdge { joint: j, .. } => local[j as usize] = frame.to_local(joint[j as usize]),
+                            Feature::Corner { seg, .. } => {
+                                let s = seg as usize;
+                                local[s] = frame.to_local(joint[s]);
+                                local[s + 1] = frame.to_local(joint[s + 1]);
+                            }
+                        }
+                    }
                 }
             }
             let pts: &[Vector2<f64>] = if ground { joint } else { local };
             if exact {
                 // Strict, and false for NaN: a list is reused only while provably complete.
                 let reach2 = fc.reach_m * fc.reach_m;
-                let mut within = fc.reach_m > 0.0 && !soft;
+                let mut within = fc.reach_m > 0.0 && !SOFT;
                 let mut moved2: f64 = 0.0;
                 let built = &fc.built_m[..n + 1];
                 for j in 1..=n {
@@ -630,25 +671,27 @@ impl Mouth {
                 let (cw, nw) = if ground { (c_l, n_l) } else { (frame.rotate(c_l) + frame.o, frame.rotate(n_l)) };
                 // Velocity of c as a point of the capsule's segment relative to the bone.
                 // v = Σ_r u_r·perp(c − p_r) over the joints r between the bone's body and the
-                // segment (those that move one relative to the other), as differences of sums
-                // from the jaw joint (Σ_{r<j1} − Σ_{r<j0}: the rounding of prefix sums).
-                let (j0, j1) = (bone.body, seg + 1);
-                let (mut w, mut m, mut w0, mut m0) = (0.0, Vector2::zeros(), 0.0, Vector2::zeros());
-                for r in 0..n {
-                    if r < j1 {
+                // segment (those that move one relative to the other), as differences of the
+                // sums from the jaw joint: Σ_{r<j1} − Σ_{r<j0}.
+                if !sums {
+                    let (mut w, mut m) = (0.0, Vector2::zeros());
+                    for r in 0..n {
+                        rate_sum[r] = w;
+                        moment_sum_m[r] = m;
                         w += u[r];
-                        m += joint[r] * u[r];
+                        // Joint 0 is the origin: its term is zero.
+                        if r > 0 {
+                            m += joint[r] * u[r];
+                        }
                     }
+                    rate_sum[n] = w;
+                    moment_sum_m[n] = m;
+                    sums = true;
                 }
-                for r in 0..n {
-                    if r < j0 {
-                        w0 += u[r];
-                        m0 += joint[r] * u[r];
-                    }
-                }
-                let mut v_rel = perp(cw * (w - w0) - (m - m0));
+                let (j0, j1) = (bone.body, seg + 1);
+                let mut v_rel = perp(cw * (rate_sum[j1] - rate_sum[j0]) - (moment_sum_m[j1] - moment_sum_m[j0]));
                 let mut depth_rate = -nw.dot(&v_rel);
-                if k.soft {
+                if SOFT {
                     // Length rates move the capsule's material point too (the bone rides on a
                     // rigid body proximal to every soft segment: validated). The material point
                     // is on the capsule's axis, r − δ from c along n.
@@ -692,7 +735,7 @@ impl Mouth {
                 }
             }
         }
-        if retake && !soft {
+        if retake && !SOFT {
             // Bones that passed the cheap check keep the slack left after their bound.
             for (s, b) in snapshot.slack_m.iter_mut().zip(moved_m.iter()) {
                 *s -= *b;
