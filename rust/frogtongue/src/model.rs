@@ -453,6 +453,15 @@ impl Model {
         }
     }
 
+    /// Angular momentum of the tongue (segments 1..) about the moving symphysis for the
+    /// kinematics in `s.kin` (a soft segment's inertia at its current stretch).
+    pub fn angular_momentum_tongue_about_symphysis(&self, s: &Scratch) -> f64 {
+        match &self.soft {
+            Some(soft) => soft.angular_momentum_tongue_about_symphysis(&self.chain, &s.kin),
+            None => self.chain.angular_momentum_tongue_about_symphysis(&s.kin),
+        }
+    }
+
     /// u̇ of the bare chain (no muscles, no limits, no tissue) under gravity as configured and
     /// the generalized forces `tau` (τ_i acts on segment i, its reaction on segment i−1; for a
     /// soft segment's length, a force pair along the segment between its two joints). `q`, `u`

@@ -167,7 +167,7 @@ impl Trajectory {
         self.potential_energy_j.push(model.chain.potential_energy_j(k));
         self.limit_energy_j.push(model.limits.iter().map(|l| l.elastic_energy_j(y[l.joint])).sum());
         self.angular_momentum_jaw_joint_kg_m2_s.push(model.angular_momentum_about_jaw_joint(s));
-        self.angular_momentum_tongue_symphysis_kg_m2_s.push(model.chain.angular_momentum_tongue_about_symphysis(k));
+        self.angular_momentum_tongue_symphysis_kg_m2_s.push(model.angular_momentum_tongue_about_symphysis(s));
         match &model.mouth {
             Some(mouth) => {
                 self.contact_force_n.extend_from_slice(&s.contact.bone_force_n);

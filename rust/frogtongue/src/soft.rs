@@ -532,6 +532,29 @@ impl Soft {
             .sum()
     }
 
+    /// Angular momentum of segments 1.. (the tongue) about the moving symphysis (joint 1), with
+    /// velocities relative to it: `Σ m_i (c_i − S) × (v_i − v_S) + I_i(λ_i) ω_i`, each inertia at
+    /// the segment's current stretch. A segment's axial deformation adds nothing: its mass
+    /// elements move along the axis through its centre of mass. `v_S` includes the jaw's own
+    /// length rate when the jaw is soft.
+    pub fn angular_momentum_tongue_about_symphysis(&self, chain: &Chain, k: &Kinematics) -> f64 {
+        if chain.n() < 2 {
+            return 0.0;
+        }
+        let s_pos = k.joint_m[1];
+        let s_vel = perp(s_pos) * k.omega_rad_s[0] + k.axial_point_velocity(0, s_pos);
+        chain
+            .segments
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(i, s)| {
+                s.mass_kg * cross(k.com_m[i] - s_pos, k.com_vel_m_s[i] - s_vel)
+                    + self.inertia_now(chain, i, k).0 * k.omega_rad_s[i]
+            })
+            .sum()
+    }
+
     /// `∂P/∂ℓ` of a point P of `body` (0 = ground) for the soft coordinate `j`, where P sits at
     /// `x_ref` along the body's axis at its reference length.
     #[inline]
@@ -686,6 +709,52 @@ mod tests {
         rk4(&model, &mut y, 5e-6, 4_000);
         let (e1, _) = energy(&model, &y, &mut s);
         assert!(((e1 - e0) / e0).abs() < 1e-7, "{e0} -> {e1}");
+    }
+
+    #[test]
+    fn tongue_angular_momentum_about_the_symphysis_uses_the_stretched_inertia() {
+        // H_S(tongue) = H_O(chain) − H_O(jaw) − S × Σ m_i v_i − (Σ m_i c_i) × v_S + m_T S × v_S
+        // (i ≥ 1), with H_O the chain's momentum about the jaw joint (conserved: test below).
+        let model = Model::new(soft_litoria(4.2e3)).unwrap();
+        let soft = model.soft.as_ref().unwrap();
+        let mut s = model.scratch();
+        let mut y = model.initial_state();
+        let n = model.n_segments();
+        let ns = soft.len();
+        let l0 = 2 * n + model.n_muscles();
+        for (j, v) in [0.3, 2.0, -1.5, 0.8].iter().enumerate() {
+            y[n + j] = *v;
+        }
+        for j in 0..ns {
+            y[l0 + j] *= 1.0 + 0.15 * (j as f64 + 1.0); // stretched 15-45 %
+            y[l0 + ns + j] = 0.02 * (j as f64 - 1.0);
+        }
+        model.forces(
+            0.0,
+            &y,
+            &crate::actuation::OpenLoop::default_strike(&model.params),
+            &mut s,
+            crate::model::Forces::ALL,
+        );
+        let (k, chain) = (&s.kin, &model.chain);
+        let h_s = soft.angular_momentum_tongue_about_symphysis(chain, k);
+        let h_o = soft.angular_momentum_about_jaw_joint(chain, k);
+        let jaw = chain.segments[0].mass_kg * cross(k.com_m[0], k.com_vel_m_s[0])
+            + chain.segments[0].inertia_kg_m2 * k.omega_rad_s[0];
+        let sp = k.joint_m[1];
+        let sv = perp(sp) * k.omega_rad_s[0];
+        let (mut m_t, mut p_t, mut mc_t) = (0.0, Vector2::zeros(), Vector2::zeros());
+        for i in 1..n {
+            let m = chain.segments[i].mass_kg;
+            m_t += m;
+            p_t += k.com_vel_m_s[i] * m;
+            mc_t += k.com_m[i] * m;
+        }
+        let want = h_o - jaw - cross(sp, p_t) - cross(mc_t, sv) + m_t * cross(sp, sv);
+        assert!((h_s - want).abs() <= 1e-12 * want.abs().max(1e-12), "{h_s} vs {want}");
+        // The rigid chain's formula (reference-length inertia) gives another number here.
+        let rigid = chain.angular_momentum_tongue_about_symphysis(k);
+        assert!((rigid - want).abs() > 1e-6 * want.abs(), "{rigid} vs {want}");
     }
 
     #[test]
