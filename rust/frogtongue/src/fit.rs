@@ -257,12 +257,39 @@ pub fn de_maximize<E: Clone>(
     score: &dyn Fn(&E) -> f64,
     progress: &mut dyn FnMut(usize, f64) -> bool,
 ) -> Result<DeOutcome<E>, InputError> {
+    let mut uniform = |rng: &mut ChaCha8Rng| -> Vec<Vec<f64>> {
+        let d = lower.len();
+        (0..opts.population)
+            .map(|_| (0..d).map(|i| lower[i] + rng.random::<f64>() * (upper[i] - lower[i])).collect())
+            .collect()
+    };
+    de_maximize_from(lower, upper, opts, &mut uniform, evaluate_all, score, progress)
+}
+
+/// [`de_maximize`] from an initial population drawn by `initial` (from the run's own generator,
+/// seeded `opts.seed`, before any other draw): `opts.population` vectors within the bounds, e.g.
+/// a known good point among random ones (DE's selection is elitist, so the result never scores
+/// below the best initial member). [`de_maximize`] is this with a uniform population.
+pub fn de_maximize_from<E: Clone>(
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+    initial: &mut dyn FnMut(&mut ChaCha8Rng) -> Vec<Vec<f64>>,
+    evaluate_all: &mut dyn FnMut(&[Vec<f64>]) -> Vec<E>,
+    score: &dyn Fn(&E) -> f64,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<DeOutcome<E>, InputError> {
     let d = lower.len();
     check_de(d, lower, upper, opts)?;
     let np = opts.population;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let mut pop: Vec<Vec<f64>> =
-        (0..np).map(|_| (0..d).map(|i| lower[i] + rng.random::<f64>() * (upper[i] - lower[i])).collect()).collect();
+    let mut pop: Vec<Vec<f64>> = initial(&mut rng);
+    if pop.len() != np {
+        return Err(InputError::new("initial", format!("expected {np} initial members, got {}", pop.len())));
+    }
+    if let Some(i) = pop.iter().position(|x| x.len() != d || (0..d).any(|j| !(x[j] >= lower[j] && x[j] <= upper[j]))) {
+        return Err(InputError::new(format!("initial[{i}]"), format!("expected {d} values within the bounds")));
+    }
     let mut evals: Vec<E> = evaluate_all(&pop);
     let mut scores: Vec<f64> = evals.iter().map(score).collect();
     let mut n_evals = np;
