@@ -203,6 +203,8 @@ class NativeEnvBatch:
         crossover: float,
         restarts: int,
         progress: Optional[object] = None,
+        base: Optional[npt.NDArray[np.float32]] = None,
+        init_spread: float = 1.0,
     ) -> dict[str, object]: ...
     def geometry(self, i: int) -> dict[str, object]: ...
 

@@ -9,6 +9,14 @@ the learned controllers meet), a whole differential-evolution population as one 
 stepped in parallel with the GIL released; ``restarts`` independent seeded runs, best kept. The
 same seed gives the same controls on any thread count.
 
+With ``base`` (an action sequence in the env's action space, normalized or raw: e.g. the
+open-loop EMG fit's inputs as :class:`agents.openloop.OpenLoopEMGPolicy` sends them) the knot
+profiles are **residuals** added to it (knot values are fractions of each channel's action-box
+width, the sum clipped to the box; where the residual is zero the base action passes unchanged):
+every restart starts from the zero residual (the base to the bit) and members within
+``init_spread`` of the bounds around it, and DE keeps the best member, so the result never
+returns less than the base (:attr:`TrajoptResult.base_return`).
+
 The result replays as a policy (:meth:`TrajoptResult.policy`): stepped through an env made with
 the same arguments, its return equals :attr:`TrajoptResult.episode_return` to the bit.
 """
@@ -35,12 +43,15 @@ class TrajoptPolicy:
     """An action sequence as a stateless policy with SB3's ``predict`` signature: the step index
     is ``round(phase · n_steps)``, read from the observation's ``phase`` entry."""
 
-    def __init__(self, actions: np.ndarray, phase_index: int, env_kwargs: Optional[dict] = None) -> None:
+    def __init__(self, actions: np.ndarray, phase_index: int, env_kwargs: Optional[dict] = None,
+                 action_mode: str = "normalized") -> None:
         self.actions = np.asarray(actions, dtype=np.float32)
         self.n_steps = len(self.actions)
         self.phase_index = int(phase_index)
         #: Env arguments the actions were optimized under (e.g. ``max_excitation``).
         self.env_kwargs = dict(env_kwargs or {})
+        #: The action space of :attr:`actions` (``"normalized"`` or ``"raw"``): replay through an env of that mode.
+        self.action_mode = action_mode
 
     def action_at(self, k: int) -> np.ndarray:
         return self.actions[min(max(int(k), 0), self.n_steps - 1)]
@@ -66,14 +77,18 @@ class TrajoptResult:
     elapsed_s: float
     phase_index: int
     settings: dict
+    #: With ``base``: the base's own return (the zero residual); else None.
+    base_return: Optional[float] = None
 
     def policy(self) -> TrajoptPolicy:
-        return TrajoptPolicy(self.actions, self.phase_index, self.settings.get("env_kwargs"))
+        return TrajoptPolicy(self.actions, self.phase_index, self.settings.get("env_kwargs"),
+                             self.settings.get("action_mode", "normalized"))
 
     def to_dict(self) -> dict:
-        return {"trial": self.trial_id, "return": self.episode_return, "actions": self.actions.tolist(),
-                "x": self.x, "history": self.history, "restart_returns": self.restart_returns,
-                "evaluations": self.evaluations, "elapsed_s": self.elapsed_s, "settings": self.settings}
+        return {"trial": self.trial_id, "return": self.episode_return, "base_return": self.base_return,
+                "actions": self.actions.tolist(), "x": self.x, "history": self.history,
+                "restart_returns": self.restart_returns, "evaluations": self.evaluations, "elapsed_s": self.elapsed_s,
+                "settings": self.settings}
 
 
 class _Progress:
@@ -96,13 +111,18 @@ def optimize(env: Any, trial: Any = None, *, knots: int = DEFAULTS["knots"],
              population: int = DEFAULTS["population"], generations: int = DEFAULTS["generations"],
              restarts: int = DEFAULTS["restarts"], seed: int = 0, mutation: float = 0.7, crossover: float = 0.9,
              lower: Sequence[float] = (-1.0, -1.0, -1.0), upper: Sequence[float] = (1.0, 1.0, 1.0),
+             base: Optional[np.ndarray] = None, init_spread: float = 1.0,
              progress: bool = False) -> TrajoptResult:
     """Optimize open-loop controls for ``trial`` (an id or index among ``env``'s trials; default:
-    its only trial) of a TongueTrack ``env`` (normalized actions). ``lower``/``upper``: per-channel
-    bounds ``[torque, GG, HG]`` of the knots, within [-1, 1]."""
-    base = getattr(env, "unwrapped", env)
-    driver = getattr(base, "_driver", None)
-    setup = getattr(base, "_setup", None)
+    its only trial) of a TongueTrack ``env`` (normalized actions; with ``base``, normalized or raw).
+    ``lower``/``upper``: per-channel bounds ``[torque, GG, HG]`` of the knot values, within [-1, 1]
+    (with ``base``: of the residual, as fractions of the channel's action-box width; they must
+    contain 0). ``base``: ``(n_steps, 3)`` actions of the trial's episode in the env's action
+    space. ``init_spread`` in (0, 1]: with ``base``, the initial members' residuals lie within
+    ``init_spread`` × the bounds."""
+    inner = getattr(env, "unwrapped", env)
+    driver = getattr(inner, "_driver", None)
+    setup = getattr(inner, "_setup", None)
     if driver is None or setup is None or setup.task != "track":
         raise InputError("env: expected a frogtongue TongueTrack environment")
     ids = setup.trial_ids
@@ -128,18 +148,32 @@ def optimize(env: Any, trial: Any = None, *, knots: int = DEFAULTS["knots"],
               generations=_checks.integer("generations", generations, minimum=0),
               restarts=_checks.integer("restarts", restarts, minimum=1),
               seed=_checks.integer("seed", seed, minimum=0))
+    spread = _checks.number("init_spread", init_spread)
+    if not 0.0 < spread <= 1.0:
+        raise InputError(f"init_spread: must be in (0, 1], got {_checks.plain(init_spread)}")
+    base_actions = None
+    if base is not None:
+        base_actions = np.ascontiguousarray(np.asarray(base, dtype=np.float32))
+        if base_actions.ndim != 2 or base_actions.shape[1] != 3:
+            raise InputError(f"base: expected an (n_steps, 3) action array, got shape {base_actions.shape}")
     t0 = time.perf_counter()
     with driver.lock:
         out = driver.native.trajopt(ref, kw["knots"], lo, hi, kw["population"], kw["generations"], kw["seed"],
                                     float(mutation), float(crossover), kw["restarts"],
-                                    _Progress(f"trajopt {ids[ref]}", progress))
+                                    _Progress(f"trajopt {ids[ref]}", progress), base_actions, spread)
     elapsed = time.perf_counter() - t0
-    own = getattr(base, "_init_kwargs", None) or {}
+    own = getattr(inner, "_init_kwargs", None) or {}
     env_kwargs = {k: own[k] for k in ("max_excitation",) if k in own and tuple(own[k]) != (1.0, 1.0)}
+    profile = "piecewise linear through free knots (time, value), normalized actions" if base_actions is None else \
+        (f"base actions ({setup.action_mode}) + piecewise-linear residual through free knots (time, fraction of "
+         "the channel's action-box width), clipped to the box")
     settings = dict(kw, mutation=mutation, crossover=crossover, lower=lo, upper=hi, env_kwargs=env_kwargs,
-                    profile="piecewise linear through free knots (time, value), normalized actions",
+                    action_mode=setup.action_mode, init_spread=spread, residual=base_actions is not None,
+                    profile=profile,
                     optimizer="differential evolution rand/1/bin, independent seeded restarts, best by return")
+    base_return = out.get("base_return")
     return TrajoptResult(trial_id=ids[ref], actions=np.asarray(out["actions"], dtype=np.float32),
                          episode_return=float(out["return"]), x=list(out["x"]), history=list(out["history"]),
                          restart_returns=list(out["restart_returns"]), evaluations=int(out["evaluations"]),
-                         elapsed_s=elapsed, phase_index=int(base.observation_structure["phase"]), settings=settings)
+                         elapsed_s=elapsed, phase_index=int(inner.observation_structure["phase"]), settings=settings,
+                         base_return=None if base_return is None else float(base_return))

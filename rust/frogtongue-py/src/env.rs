@@ -316,12 +316,15 @@ impl NativeEnvBatch {
     }
 
     /// The best open-loop control of reference `reference` (`frogtongue::trajopt`): per action
-    /// channel `knots` values, piecewise linear over the episode, within `lower`..`upper`
-    /// (normalized actions), maximizing this batch's episode return by differential evolution
-    /// with `restarts` seeded runs; a population is one batch of envs stepped in parallel with
-    /// the GIL released. `progress(generation, total, best_return)` is called per generation.
+    /// channel `knots` free knots, piecewise linear over the episode, within `lower`..`upper`
+    /// (normalized actions; with `base`, an `(n_steps, 3)` action sequence in this batch's action
+    /// space, residuals added to it, as fractions of each channel's action-box width), maximizing
+    /// this batch's episode return by differential evolution with `restarts` seeded runs (with a
+    /// base: the zero residual and members within `init_spread` of the bounds to start); a
+    /// population is one batch of envs stepped in parallel with the GIL released.
+    /// `progress(generation, total, best_return)` is called per generation.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (reference, knots, lower, upper, population, generations, seed, mutation, crossover, restarts, progress=None))]
+    #[pyo3(signature = (reference, knots, lower, upper, population, generations, seed, mutation, crossover, restarts, progress=None, base=None, init_spread=1.0))]
     fn trajopt<'py>(
         &self,
         py: Python<'py>,
@@ -336,8 +339,26 @@ impl NativeEnvBatch {
         crossover: f64,
         restarts: usize,
         progress: Option<Py<PyAny>>,
+        base: Option<PyReadonlyArray2<'py, f32>>,
+        init_spread: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut problem = guarded(py, || Ok(TrajoptProblem::new(&self.batch, reference, knots)?))?;
+        let base: Option<Vec<[f32; ACTION_LEN]>> = match &base {
+            None => None,
+            Some(a) => {
+                let view = a.as_array();
+                if view.shape()[1] != ACTION_LEN {
+                    let msg = format!("must have shape (n_steps, {ACTION_LEN}), got {:?}", view.shape());
+                    return Err(err(py, InputError::new("base", msg)));
+                }
+                Some(view.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+            }
+        };
+        let mut problem = guarded(py, || {
+            Ok(match base {
+                None => TrajoptProblem::new(&self.batch, reference, knots)?,
+                Some(b) => TrajoptProblem::with_base(&self.batch, reference, knots, b)?,
+            })
+        })?;
         let opts = DeOptions { population, generations, seed, mutation, crossover };
         let total = restarts.max(1) * (generations + 1) - 1;
         let mut callback_error: Option<PyErr> = None;
@@ -352,7 +373,7 @@ impl NativeEnvBatch {
                     }
                 })
             };
-            problem.optimize(lower, upper, &opts, restarts, &mut report)
+            problem.optimize(lower, upper, &opts, restarts, init_spread, &mut report)
         });
         if let Some(e) = callback_error {
             return Err(e);
@@ -367,6 +388,7 @@ impl NativeEnvBatch {
         d.set_item("history", o.history)?;
         d.set_item("restart_returns", o.restart_returns)?;
         d.set_item("evaluations", o.evaluations)?;
+        d.set_item("base_return", o.base_return)?;
         Ok(d)
     }
 
