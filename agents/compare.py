@@ -12,7 +12,9 @@ Controllers: ``random`` (uniform actions), ``zero`` (torque 0, both muscles at t
 their excitation range: action ``[0, -1, -1]``, DESIGN §2.7), ``openloop`` (the paper's model:
 torque pulses + scaled EMG C(t) fitted per held-out trial with the Rust fitter, seed = run seed,
 replayed through ``action_mode="raw"``), ``trajopt`` (free-form open-loop inputs optimized per
-held-out trial on the env's own reward, in Rust: :mod:`frogtongue.trajopt`, seed = run seed),
+held-out trial on the env's own reward, in Rust: :mod:`frogtongue.trajopt`, seed = run seed, as
+residual profiles added to the open-loop fit's inputs of the same trial and seed, so it never
+scores below the ``openloop`` row's replay),
 ``ppo`` and ``sac`` (trained on the training trials, one policy per seed, final policy evaluated
 deterministically); on request ``tqc`` and ``crossq`` (sb3-contrib). Split of the shipped set:
 train on trials 1-2 of each individual (L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1, L-3_t2), evaluate
@@ -75,19 +77,17 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 32, "fit_generations": 25,
-                "fit_restarts": 3, "fit_polish": 480, "trajopt_knots": 8, "trajopt_population": 32,
-                "trajopt_generations": 60, "trajopt_restarts": 2, "gif_frames": 60,
+                "fit_restarts": 3, "fit_polish": 480, "trajopt_knots": 8, "trajopt_population": 16,
+                "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,
+                "trajopt_init_spread": 1.0, "gif_frames": 60,
                 "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,
                 "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000},
     "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
               "fit_polish": 0, "trajopt_knots": 2, "trajopt_population": 4, "trajopt_generations": 1,
-              "trajopt_restarts": 1, "gif_frames": 8,
+              "trajopt_restarts": 1, "trajopt_residual": 0.05, "trajopt_init_spread": 1.0, "gif_frames": 8,
               "prey_ppo_steps": 2_000, "prey_sac_steps": 800, "prey_episodes": 2, "prey_seeds": 2, "tqc_steps": 800,
               "crossq_steps": 800, "prey_tqc_steps": 800, "prey_crossq_steps": 800},
 }
-#: The trajopt row's action mapping: the excitation range the fitted EMG strikes use and PPO
-#: learns in (agents/configs/ppo.yml); it maps actions to inputs and changes no reward term.
-TRAJOPT_MAX_EXCITATION = (0.4, 0.1)
 #: The rliable IQM table's scores (agents.stats): normalized return and tongue RMSE.
 IQM_KEYS = ("norm_return", "rmse_tongue_mm")
 IQM_LABELS = {"norm_return": "IQM norm. return", "rmse_tongue_mm": "IQM tongue RMSE mm"}
@@ -115,19 +115,48 @@ class _Random:
         return self.rng.uniform(-1.0, 1.0, 3).astype(np.float32), None
 
 
-def trajopt_policy(trial, budget: dict, seed: int, env_id: str = TRACK):
+def sent_actions(policy, trial, env_id: str = TRACK, action_mode: str = "raw") -> tuple:
+    """The actions ``policy`` sends in one episode on ``trial`` (``(n_steps, 3)`` float32, as sent)
+    and the episode's return, in an env of ``action_mode`` with the default reward."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, trials=[trial], action_mode=action_mode, **eval_env_kwargs(policy))
+    obs, _ = env.reset(seed=0)
+    acts, ret, done = [], 0.0, False
+    while not done:
+        a, _ = policy.predict(obs, deterministic=True)
+        a = np.asarray(a, np.float32).reshape(3)
+        acts.append(a)
+        obs, r, term, trunc, _ = env.step(a)
+        ret += float(r)
+        done = term or trunc
+    env.close()
+    return np.stack(acts), ret
+
+
+def trajopt_policy(trial, budget: dict, seed: int, base_policy, env_id: str = TRACK):
     """The best open-loop control of ``trial`` found by :func:`frogtongue.trajopt.optimize` on
-    ``env_id`` (default reward) with ``budget``'s trajopt settings, as a replayable policy."""
+    ``env_id`` (default reward, raw actions) with ``budget``'s trajopt settings: free-knot residual
+    profiles (within ±``trajopt_residual`` of each channel's action range) added to the inputs
+    ``base_policy`` (the open-loop EMG fit of the same trial and seed) sends, so its return is never
+    below that replay's. A replayable policy; ``policy.result`` is the optimizer's result,
+    ``policy.cpu_s`` its process CPU time."""
     import gymnasium as gym
 
     from frogtongue import trajopt
 
-    env = gym.make(env_id, trials=[trial], max_excitation=TRAJOPT_MAX_EXCITATION)
+    base, _ = sent_actions(base_policy, trial, env_id)
+    env = gym.make(env_id, trials=[trial], action_mode="raw")
+    w = float(budget["trajopt_residual"])
+    c0 = time.process_time()
     res = trajopt.optimize(env, knots=budget["trajopt_knots"], population=budget["trajopt_population"],
-                           generations=budget["trajopt_generations"], restarts=budget["trajopt_restarts"], seed=seed)
+                           generations=budget["trajopt_generations"], restarts=budget["trajopt_restarts"], seed=seed,
+                           lower=(-w, -w, -w), upper=(w, w, w), base=base,
+                           init_spread=budget["trajopt_init_spread"])
+    cpu = time.process_time() - c0
     env.close()
     pol = res.policy()
-    pol.result = res
+    pol.result, pol.cpu_s = res, cpu
     return pol
 
 
@@ -497,25 +526,35 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
         train_all(train_jobs, default_jobs() if jobs is None else int(jobs), log)
     for (task, algo, s), folder in folder_of.items():
         policies[(algo, s) if task == "track" else ("prey", algo, s)] = LoadedPolicy(folder, algo)
-    rows, rollouts, fits, all_rollouts = [], {}, {}, {}
+    rows, rollouts, fits, all_rollouts, trajopt_runs = [], {}, {}, {}, []
+
+    def fitted(tr, s):
+        if (tr.id, s) not in fits:
+            fits[(tr.id, s)] = fit_trial(tr, population=b["fit_population"], generations=b["fit_generations"],
+                                         restarts=b["fit_restarts"], polish_evaluations=b["fit_polish"], seed=s,
+                                         progress=False)
+        return fits[(tr.id, s)]
+
     for tr in trials:
         for s in range(seeds):
             for c in controllers:
-                raw = c == "openloop"
                 if c == "random":
                     pol = _Random(s)
                 elif c == "zero":
                     pol = _Zero()
                 elif c == "openloop":
-                    fit = fit_trial(tr, population=b["fit_population"], generations=b["fit_generations"],
-                                    restarts=b["fit_restarts"], polish_evaluations=b["fit_polish"], seed=s,
-                                    progress=False)
-                    fits[(tr.id, s)] = fit
-                    pol = OpenLoopEMGPolicy(fit, tr)
+                    pol = OpenLoopEMGPolicy(fitted(tr, s), tr)
                 elif c == "trajopt":
-                    pol = trajopt_policy(tr, b, s)
+                    pol = trajopt_policy(tr, b, s, OpenLoopEMGPolicy(fitted(tr, s), tr))
+                    res = pol.result
+                    trajopt_runs.append({"trial": tr.id, "seed": s, "base_return": res.base_return,
+                                         "return": res.episode_return, "restart_returns": res.restart_returns,
+                                         "evaluations": res.evaluations, "wall_s": res.elapsed_s, "cpu_s": pol.cpu_s})
+                    log(f"trajopt {tr.id} seed {s}: open-loop fit {res.base_return:.2f} -> {res.episode_return:.2f} "
+                        f"({res.evaluations} rollouts, {res.elapsed_s:.1f} s wall, {pol.cpu_s:.1f} s CPU)")
                 else:
                     pol = policies[(c, s)]
+                raw = c == "openloop" or getattr(pol, "action_mode", "normalized") == "raw"
                 row, ro = evaluate_one(c, pol, tr, s, raw=raw)
                 if s == 0:
                     rollouts[(c, tr.id)] = ro
@@ -538,7 +577,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     gifs = []
     tr0 = trials[0]
     plant = plant_for_trial(tr0)
-    if (tr0.id, 0) in fits:
+    if "openloop" in controllers and (tr0.id, 0) in fits:
         animate(simulate_fit(fits[(tr0.id, 0)], tr0, plant, output_rate_hz=500.0), outp / "strike_openloop.gif",
                 trial=tr0, plant=plant, max_frames=b["gif_frames"], title=f"{tr0.id}: open-loop EMG fit")
         gifs.append("strike_openloop.gif")
@@ -564,7 +603,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
          + f" env steps per seed on {', '.join(train_trials)}")
     header = (f"{TRACK}: held-out trials {', '.join(eval_trials)}; {seeds} seeds; {trained}; open-loop fit DE "
               f"{b['fit_restarts']} restarts × pop {b['fit_population']} × {b['fit_generations']} generations + "
-              f"{b['fit_polish']} polish rollouts; trajopt {b['trajopt_knots']} knots, {b['trajopt_restarts']} "
+              f"{b['fit_polish']} polish rollouts; trajopt: the open-loop fit + residual of {b['trajopt_knots']} "
+              f"free knots (±{b['trajopt_residual']:g} of the action range), {b['trajopt_restarts']} "
               f"restarts × pop {b['trajopt_population']} × {b['trajopt_generations']}; mean ± 95 % CI")
     iqm_table = stats.format_iqm_table(iqm, IQM_LABELS, IQM_FMTS)
     exc_table = excitations.format_table(exc_summary)
@@ -596,7 +636,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
             for r in data:
                 w.writerow({k: r.get(k, "") for k in fields})
     data = json.loads((outp / "results.json").read_text(encoding="utf-8"))
-    data.update(iqm=iqm, excitations={"summary": exc_summary, "rows": exc_rows},
+    data.update(iqm=iqm, trajopt=trajopt_runs, excitations={"summary": exc_summary, "rows": exc_rows},
                 prey={"summary": prey_summary, "iqm": prey_iqm, "rows": prey_rows})
     (outp / "results.json").write_text(json.dumps(data, indent=2, default=float) + "\n", encoding="utf-8")
     if verbose:

@@ -177,6 +177,12 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     data = json.loads((out / "results.json").read_text())
     assert set(data["summary"]) == {"random", "zero", "openloop", "trajopt", "ppo", "sac"}
     assert "python -m agents.compare --quick" in (out / "command.txt").read_text()
+    # trajopt is the open-loop fit plus a residual: it never returns less than the openloop row's replay
+    ret = {(r["controller"], r["trial"], r["seed"]): r["return"] for r in data["rows"]}
+    assert len(data["trajopt"]) == 3 * 2
+    for run in data["trajopt"]:
+        assert run["base_return"] == ret[("openloop", run["trial"], run["seed"])]
+        assert run["return"] == ret[("trajopt", run["trial"], run["seed"])] >= run["base_return"]
     # issue 10: the deepest tongue penetration into bone of every episode is a column, its maximum a table cell
     assert all(float(r["penetration_mm"]) >= 0.0 for r in rows)
     assert data["summary"]["ppo"]["penetration_mm"]["max"] == max(float(r["penetration_mm"]) for r in rows
