@@ -34,8 +34,9 @@ from .errors import InputError
 
 __all__ = ["TrajoptResult", "TrajoptPolicy", "optimize", "DEFAULTS"]
 
-#: Default budget (the trajopt row of agents.compare): 8 free knots per channel, 2 restarts of a
-#: 32 × 60 differential evolution (3,904 rollouts).
+#: Default budget: 8 free knots per channel, 2 restarts of a 32 × 60 differential evolution
+#: (3,904 rollouts). The trajopt row of agents.compare sets its own (``BUDGETS``: a residual on
+#: the open-loop fit, 2 restarts × 16 × 121).
 DEFAULTS = {"knots": 8, "population": 32, "generations": 60, "restarts": 2}
 
 
