@@ -128,12 +128,12 @@ def test_residual_trajopt_never_returns_less_than_the_open_loop_replay_and_repla
 
 
 def test_residual_trajopt_with_no_generations_is_the_base(v1_base):
+    # Residuals as wide as the action box score far below the fit, so with no generations each
+    # restart keeps its zero-residual member: the base to the bit.
     tr, acts, openloop_return = v1_base
-    res = trajopt.optimize(_raw1(tr), knots=2, population=4, generations=0, restarts=1, seed=0,
-                           lower=(-0.05,) * 3, upper=(0.05,) * 3, base=acts)
-    assert res.episode_return >= openloop_return
-    if res.episode_return == openloop_return:
-        assert np.array_equal(res.actions, acts)
+    res = trajopt.optimize(_raw1(tr), knots=3, population=6, generations=0, restarts=3, seed=0, base=acts)
+    assert res.restart_returns == [openloop_return] * 3
+    assert np.array_equal(res.actions, acts)
 
 
 def test_residual_trajopt_refuses_bad_bases(v1_base):

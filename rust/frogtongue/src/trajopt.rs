@@ -579,6 +579,21 @@ mod tests {
     }
 
     #[test]
+    fn the_zero_residual_is_in_every_initial_population() {
+        // The base is the control that made the path: wide random residuals all score worse, so
+        // with no generations each restart returns the base itself, to the bit.
+        let n_steps = 20;
+        let b = track_batch(reachable_reference([-0.6, -1.0, -1.0], n_steps));
+        let base = vec![[-0.6f32, -1.0, -1.0]; n_steps];
+        let mut p = TrajoptProblem::with_base(&b, 0, 3, base.clone()).unwrap();
+        let opts = DeOptions { population: 6, generations: 0, seed: 2, ..DeOptions::default() };
+        let a = p.optimize([-1.0; 3], [1.0; 3], &opts, 3, 1.0, &mut |_, _| true).unwrap();
+        let base_return = a.base_return.unwrap();
+        assert!(a.restart_returns.iter().all(|r| r.to_bits() == base_return.to_bits()), "{:?}", a.restart_returns);
+        assert_eq!(a.actions, base);
+    }
+
+    #[test]
     fn residual_mode_runs_in_the_raw_action_space() {
         let n_steps = 15;
         let norm = track_batch(reachable_reference([-0.6, -1.0, -1.0], n_steps));
