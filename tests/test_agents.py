@@ -30,7 +30,10 @@ def test_openloop_policy_reproduces_simulate(tid):
     # On the 2001 model (TongueTrack-v0 and its v1 set). On the mouth plant the bone contacts
     # amplify the step-hold difference (docs/policies.md measures it), so no such bound holds there.
     tr = trials_by_id([tid], TRACK_V0)[0]
-    fit = fit_trial(tr, population=12, generations=4, restarts=1, polish_evaluations=0, seed=0, progress=False)
+    # A tiny fit of the rand/1/bin DE (the fitter's default before best/1/bin), whose strike moves
+    # the tongue > 5 mm on both trials; this test is about the policy, not the optimizer.
+    fit = fit_trial(tr, population=12, generations=4, restarts=1, polish_evaluations=0, seed=0, strategy="rand1bin",
+                    mutation=0.7, crossover=0.9, progress=False)
     pol = OpenLoopEMGPolicy(fit, tr)
     env = gym.make(TRACK_V0, trials=[tr], action_mode="raw")
     s = env.unwrapped.observation_structure

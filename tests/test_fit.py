@@ -40,7 +40,11 @@ def trial():
 
 @pytest.fixture(scope="module")
 def fitted(trial):
-    return fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), population=24, generations=40, seed=1, progress=False)
+    # The rand/1/bin DE (the fitter's default before best/1/bin): on this smooth, self-made
+    # problem the greedier default stops at score 0.9996 with T_o 6 % and t_o 23 % off along their
+    # trade-off (r² still > 0.99 on every series), which the recovery tolerances below reject.
+    return fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), population=24, generations=40, seed=1,
+                         strategy="rand1bin", mutation=0.7, crossover=0.9, polish_evaluations=480, progress=False)
 
 
 def test_true_parameters_reproduce_the_trial_exactly(trial):
@@ -230,3 +234,31 @@ def test_flip_check_rejects_a_strike_whose_tongue_stays_in():
     res.r2 = e["r2"]
     check = fit.flip_check(res, tr)
     assert not check["found"], check
+
+
+# The default fit against scipy's differential_evolution at 4x its rollouts, on the same
+# objective and bounds (benchmarks/fit_restarts.py's settings: population 48, dithered mutation
+# 0.5-1, recombination 0.7, no polish, tolerances off). About 15 s of CPU for the fit and 80 s for
+# scipy per trial; CI runs one trial, FROGTONGUE_FIT_ALL_TRIALS=1 all nine (docs/fitting.md).
+_SCIPY_TRIALS = _FLIP_TRIALS if _ALL else ["L-2_t2"]
+
+
+def _scipy_fit():
+    import pathlib
+    import sys
+
+    bench = str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks")
+    if bench not in sys.path:
+        sys.path.insert(0, bench)
+    from fit_restarts import scipy_fit
+
+    return scipy_fit
+
+
+@pytest.mark.parametrize("trial_id", _SCIPY_TRIALS)
+def test_default_fit_scores_at_least_scipy_de_at_four_times_its_rollouts(trial_id):
+    tr = {t.id: t for t in ft.load_trials()}[trial_id]
+    res = fit.fit_trial(tr, progress=False)
+    ref = _scipy_fit()(tr, 4 * res.evaluations, 0)
+    assert ref["evaluations"] >= 4 * res.evaluations
+    assert res.score >= ref["score"], (res.score, ref)

@@ -132,6 +132,9 @@ def fit_open_loop(
     progress: Optional[object] = None,
     restarts: int = 1,
     polish_evaluations: int = 0,
+    mutation_max: Optional[float] = None,
+    strategy: str = "rand1bin",
+    polish_members: int = 8,
 ) -> dict[str, object]: ...
 def evaluate_open_loop(
     plant: NativePlant,

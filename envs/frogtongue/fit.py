@@ -76,13 +76,18 @@ def trial_family(trial: Trial) -> str:
     return GENERATOR_FAMILIES.get(gen, "litoria-caerulea") if isinstance(gen, str) else "litoria-caerulea"
 
 
-#: The default budget of :func:`fit_trial` and ``frogtongue fit``: 3 restarts of a 32 × 25
-#: differential evolution, then a compass-search polish of the best with up to 480 rollouts
-#: (2,976 rollouts in all; docs/fitting.md gives its run time and what it finds).
+#: The default budget and settings of :func:`fit_trial` and ``frogtongue fit``: 3 restarts of a
+#: 32 × 15 best/1/bin differential evolution (F dithered in 0.5-1 per generation, CR 0.7, as
+#: scipy's), then the polish: the best run's best 8 members continue as a DE of their own for
+#: 3,000 rollouts (4,536 rollouts in all; docs/fitting.md gives its run time and what it finds).
 DEFAULT_RESTARTS = 3
 DEFAULT_POPULATION = 32
-DEFAULT_GENERATIONS = 25
-DEFAULT_POLISH_EVALUATIONS = 480
+DEFAULT_GENERATIONS = 15
+DEFAULT_POLISH_EVALUATIONS = 3000
+DEFAULT_POLISH_MEMBERS = 8
+DEFAULT_STRATEGY = "best1bin"
+DEFAULT_MUTATION = (0.5, 1.0)
+DEFAULT_CROSSOVER = 0.7
 
 #: How each family's individuals are scaled from its base preset (``frogtongue::params``): the
 #: mouth plant with dynamic similarity (timing ∝ length), the 2001 model isometrically.
@@ -282,18 +287,28 @@ def _problem_args(trial: Trial, plant: Plant, lowpass_hz: float) -> tuple:
 def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str, Mapping[str, Any]] = "paper",
               population: int = DEFAULT_POPULATION, generations: int = DEFAULT_GENERATIONS,
               restarts: int = DEFAULT_RESTARTS, polish_evaluations: int = DEFAULT_POLISH_EVALUATIONS,
-              seed: int = 0, mutation: float = 0.7,
-              crossover: float = 0.9, dt_s: float = 1e-4, closing_duration_s: Optional[float] = None,
+              seed: int = 0, mutation: Union[float, Sequence[float]] = DEFAULT_MUTATION,
+              crossover: float = DEFAULT_CROSSOVER, strategy: str = DEFAULT_STRATEGY,
+              polish_members: int = DEFAULT_POLISH_MEMBERS, dt_s: float = 1e-4, closing_duration_s: Optional[float] = None,
               weights: Optional[Mapping[str, float]] = None, rmse_weight: float = 0.1, lowpass_hz: float = 5.0,
               progress: bool = True) -> FitResult:
     """Fit T_o, t_o, T_c, t_c and the EMG scale factors to ``trial`` (deterministic for a seed).
 
     ``restarts`` independent DE runs (restart 0 seeded ``seed``, so ``restarts=1,
-    polish_evaluations=0`` is one plain run); the best by the objective is refined by a compass
-    search of up to ``polish_evaluations`` rollouts and returned; every run's score is in
-    ``.restarts``. The plant defaults to :func:`plant_for_trial` (scaled to the trial's body mass)."""
+    polish_evaluations=0`` is one plain run); the best by the objective is polished (its best
+    ``polish_members`` members continue as a small DE for up to ``polish_evaluations`` rollouts)
+    and returned; every run's score is in ``.restarts``. ``strategy`` is ``"best1bin"`` or
+    ``"rand1bin"``; ``mutation`` a fixed F or a ``(low, high)`` range drawn per generation. The plant defaults to :func:`plant_for_trial` (scaled to the trial's body mass)."""
     restarts = _checks.integer("restarts", restarts, minimum=1)
     polish_evaluations = _checks.integer("polish_evaluations", polish_evaluations, minimum=0)
+    polish_members = _checks.integer("polish_members", polish_members, minimum=4)
+    if isinstance(mutation, (int, float)):
+        f_lo = f_hi = float(mutation)
+    else:
+        m = [float(v) for v in mutation]
+        if len(m) != 2:
+            raise InputError(f"mutation: a number or a (low, high) dither range, got {_checks.plain(mutation)}")
+        f_lo, f_hi = m
     why = None
     if plant is None:
         plant = plant_for_trial(trial)
@@ -303,18 +318,20 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
     w = [1.0] * 5 if weights is None else [float(weights.get(k, 0.0)) for k in SERIES]
     t0 = time.perf_counter()
     out = _native.fit_open_loop(plant._native, t, series, starts, rates, values, lo, hi, int(population),
-                                int(generations), int(seed), float(mutation), float(crossover), float(dt_s),
+                                int(generations), int(seed), f_lo, float(crossover), float(dt_s),
                                 closing_duration_s, float(rmse_weight), w, _Progress(f"fit {trial.id}", progress),
-                                restarts, polish_evaluations)
+                                restarts, polish_evaluations, f_hi, strategy, polish_members)
     elapsed = time.perf_counter() - t0
     settings = {"plant": plant.name, "plant_source": why or "given", "bounds": {k: list(v) for k, v in b.items()},
                 "population": population, "generations": generations, "restarts": restarts,
                 "polish_evaluations": polish_evaluations, "best_restart_score": out["best_restart_score"], "seed": seed,
-                "mutation": mutation, "crossover": crossover,
+                "mutation": f_lo if f_lo == f_hi else [f_lo, f_hi], "crossover": crossover, "strategy": strategy,
+                "polish_members": polish_members,
                 "dt_s": dt_s, "closing_duration_s": closing_duration_s, "weights": dict(zip(SERIES, w)),
                 "rmse_weight": rmse_weight, "lowpass_hz": lowpass_hz,
-                "optimizer": "differential evolution rand/1/bin, independent seeded restarts, best by score, "
-                             "then a compass-search polish"}
+                "optimizer": f"differential evolution {strategy} (F {f_lo:g}" + (f"-{f_hi:g} dithered" if f_hi > f_lo else "")
+                             + f", CR {crossover:g}), independent seeded restarts, best by score, then its best "
+                             f"{polish_members} members continued as a small population (the polish)"}
     runs = [{"restart": int(r["restart"]), "seed": int(r["seed"]), "score": r["score"],
              "r2": dict(zip(SERIES, r["r2"])), "rmse": dict(zip(SERIES, r["rmse"])),
              "evaluations": int(r["evaluations"]), "x": list(r["x"])} for r in out["restarts"]]

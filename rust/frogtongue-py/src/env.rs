@@ -338,7 +338,7 @@ impl NativeEnvBatch {
         progress: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut problem = guarded(py, || Ok(TrajoptProblem::new(&self.batch, reference, knots)?))?;
-        let opts = DeOptions { population, generations, seed, mutation, crossover };
+        let opts = DeOptions::rand1bin(population, generations, seed, mutation, crossover);
         let total = restarts.max(1) * (generations + 1) - 1;
         let mut callback_error: Option<PyErr> = None;
         let outcome = detached(py, "trajopt", || {

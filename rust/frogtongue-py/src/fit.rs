@@ -2,7 +2,9 @@
 //! whole differential evolution with the GIL released, re-acquiring it only to report progress.
 
 use frogtongue::actuation::{ExcitationSource, SampledSignal};
-use frogtongue::fit::{fit_de_restarts, restart_seed, DeOptions, Evaluation, FitProblem, Observed};
+use frogtongue::fit::{
+    fit_de_restarts, restart_seed, DeOptions, DeStrategy, Evaluation, FitProblem, Observed, PolishOptions,
+};
 use frogtongue::{Error, InputError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -122,13 +124,13 @@ fn evaluate_open_loop<'py>(
 }
 
 /// Fit the open-loop model by seeded differential evolution with `restarts` independent runs
-/// and a compass-search polish of the best (see `frogtongue::fit`); the polished best's result
+/// and a small-population DE polish of the best (see `frogtongue::fit`); the polished best's result
 /// plus `restarts`, one dict per run.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (plant, time_s, series, exc_start_s, exc_rate_hz, exc_values, lower, upper, population, generations,
                     seed, mutation, crossover, dt_s, closing_duration_s, rmse_weight, weights, progress=None, restarts=1,
-                    polish_evaluations=0))]
+                    polish_evaluations=0, mutation_max=None, strategy="rand1bin", polish_members=8))]
 fn fit_open_loop<'py>(
     py: Python<'py>,
     plant: PyRef<'py, NativePlant>,
@@ -151,6 +153,9 @@ fn fit_open_loop<'py>(
     progress: Option<Py<PyAny>>,
     restarts: usize,
     polish_evaluations: usize,
+    mutation_max: Option<f64>,
+    strategy: &str,
+    polish_members: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = guarded(py, || {
         problem(
@@ -166,10 +171,18 @@ fn fit_open_loop<'py>(
             weights,
         )
     })?;
-    let opts = DeOptions { population, generations, seed, mutation, crossover };
+    let strategy = guarded(py, || match strategy {
+        "rand1bin" => Ok(DeStrategy::Rand1Bin),
+        "best1bin" => Ok(DeStrategy::Best1Bin),
+        other => Err(InputError::new("strategy", format!("'rand1bin' or 'best1bin', got {other:?}")).into()),
+    })?;
+    let mutation_max = mutation_max.unwrap_or(mutation);
+    let opts = DeOptions { population, generations, seed, mutation, crossover, mutation_max, strategy };
+    let polish_opts = PolishOptions { evaluations: polish_evaluations, members: polish_members };
     let mut callback_error: Option<PyErr> = None;
-    // Progress calls count generations over all restarts: 0 ..= total.
-    let total = restarts.max(1) * (generations + 1) - 1;
+    // Progress calls count generations over all restarts and the polish: 0 ..= total.
+    let polish_generations = if polish_evaluations > 0 { polish_evaluations / polish_members.max(1) + 1 } else { 0 };
+    let total = restarts.max(1) * (generations + 1) + polish_generations - 1;
     let outcome = detached(py, "fit_open_loop", || {
         let mut report = |generation: usize, best: f64| -> bool {
             let Some(cb) = &progress else { return true };
@@ -181,7 +194,7 @@ fn fit_open_loop<'py>(
                 }
             })
         };
-        fit_de_restarts(&p, &lower, &upper, &opts, restarts, polish_evaluations, &mut report)
+        fit_de_restarts(&p, &lower, &upper, &opts, restarts, &polish_opts, &mut report)
     });
     if let Some(e) = callback_error {
         return Err(e);

@@ -12,7 +12,7 @@
 //! poorly determined. Weights are equal by default: the paper reports the five series side by
 //! side and gives none more importance.
 //!
-//! The optimizer is seeded differential evolution (rand/1/bin, bounce-back bounds), its
+//! The optimizer is seeded differential evolution (rand/1/bin or best/1/bin, bounce-back bounds), its
 //! population evaluated in parallel with rayon. All random numbers are drawn on one thread
 //! before each generation's parallel evaluation, so a seed gives the same fit on any number of
 //! threads.
@@ -181,21 +181,58 @@ impl FitProblem {
     }
 }
 
+/// How a differential-evolution trial vector's base is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeStrategy {
+    /// rand/1/bin: base and difference from three random members.
+    Rand1Bin,
+    /// best/1/bin: the population's best plus one random difference (greedier; what
+    /// `scipy.optimize.differential_evolution` does by default).
+    Best1Bin,
+}
+
 /// Differential-evolution settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeOptions {
     pub population: usize,
     pub generations: usize,
     pub seed: u64,
-    /// Differential weight F.
+    /// Differential weight F (the lower end of the dither range when `mutation_max > mutation`).
     pub mutation: f64,
     /// Crossover probability CR.
     pub crossover: f64,
+    /// Dither: when above `mutation`, each generation draws F uniformly from
+    /// `[mutation, mutation_max)`; equal to `mutation` for a fixed F (no extra random draw).
+    pub mutation_max: f64,
+    pub strategy: DeStrategy,
 }
 
 impl Default for DeOptions {
     fn default() -> Self {
-        Self { population: 32, generations: 60, seed: 0, mutation: 0.7, crossover: 0.9 }
+        Self {
+            population: 32,
+            generations: 60,
+            seed: 0,
+            mutation: 0.7,
+            crossover: 0.9,
+            mutation_max: 0.7,
+            strategy: DeStrategy::Rand1Bin,
+        }
+    }
+}
+
+impl DeOptions {
+    /// Fixed-F rand/1/bin (the settings every caller used before dithering and best/1/bin).
+    pub fn rand1bin(population: usize, generations: usize, seed: u64, mutation: f64, crossover: f64) -> Self {
+        Self {
+            population,
+            generations,
+            seed,
+            mutation,
+            crossover,
+            mutation_max: mutation,
+            strategy: DeStrategy::Rand1Bin,
+        }
     }
 }
 
@@ -207,6 +244,9 @@ pub struct FitOutcome {
     /// Best score after each generation (index 0: the initial population).
     pub history: Vec<f64>,
     pub evaluations: usize,
+    /// The final population and its evaluations (what [`polish`] continues from).
+    pub population: Vec<Vec<f64>>,
+    pub population_evals: Vec<Evaluation>,
 }
 
 /// Check DE bounds (`d` finite pairs with lower <= upper) and settings.
@@ -231,6 +271,12 @@ fn check_de(d: usize, lower: &[f64], upper: &[f64], opts: &DeOptions) -> Result<
     if !(opts.mutation > 0.0 && opts.mutation <= 2.0 && (0.0..=1.0).contains(&opts.crossover)) {
         return Err(InputError::new("mutation", "need 0 < F <= 2 and 0 <= CR <= 1"));
     }
+    if !(opts.mutation_max >= opts.mutation && opts.mutation_max <= 2.0) {
+        return Err(InputError::new(
+            "mutation",
+            format!("dither range [{}, {}] needs lower <= upper <= 2", opts.mutation, opts.mutation_max),
+        ));
+    }
     Ok(())
 }
 
@@ -242,10 +288,14 @@ pub struct DeOutcome<E> {
     /// Best score after each generation (index 0: the initial population).
     pub history: Vec<f64>,
     pub evaluations: usize,
+    /// The final population and its evaluations, in member order.
+    pub population: Vec<Vec<f64>>,
+    pub population_evals: Vec<E>,
 }
 
 /// Maximize `score(evaluate_all(xs)[i])` within `[lower, upper]` by differential evolution
-/// (rand/1/bin, bounce-back bounds). `evaluate_all` scores a whole population at once (in
+/// (`opts.strategy`, binomial crossover, bounce-back bounds, F dithered per generation when
+/// `opts.mutation_max > opts.mutation`). `evaluate_all` scores a whole population at once (in
 /// parallel, or as one batch of environments); every random number is drawn on this thread
 /// before it is called, so the result does not depend on how it parallelizes. `progress` is
 /// called after each generation with (generation, best score) and may return false to stop.
@@ -257,21 +307,53 @@ pub fn de_maximize<E: Clone>(
     score: &dyn Fn(&E) -> f64,
     progress: &mut dyn FnMut(usize, f64) -> bool,
 ) -> Result<DeOutcome<E>, InputError> {
+    de_maximize_from(lower, upper, opts, None, evaluate_all, score, progress)
+}
+
+/// [`de_maximize`] from a given, already evaluated population (`Some((members, evals))`, at
+/// least 4 members; `opts.population` is then ignored) instead of a uniform random one. Its
+/// `evaluations` count only the new rollouts.
+pub fn de_maximize_from<E: Clone>(
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+    start: Option<(Vec<Vec<f64>>, Vec<E>)>,
+    evaluate_all: &mut dyn FnMut(&[Vec<f64>]) -> Vec<E>,
+    score: &dyn Fn(&E) -> f64,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<DeOutcome<E>, InputError> {
     let d = lower.len();
     check_de(d, lower, upper, opts)?;
-    let np = opts.population;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let mut pop: Vec<Vec<f64>> =
-        (0..np).map(|_| (0..d).map(|i| lower[i] + rng.random::<f64>() * (upper[i] - lower[i])).collect()).collect();
-    let mut evals: Vec<E> = evaluate_all(&pop);
+    let (mut pop, mut evals, mut n_evals) = match start {
+        Some((pop, evals)) => {
+            if pop.len() < 4 || evals.len() != pop.len() || pop.iter().any(|x| x.len() != d) {
+                return Err(InputError::new("population", format!("a start population needs >= 4 members of {d}")));
+            }
+            (pop, evals, 0)
+        }
+        None => {
+            let pop: Vec<Vec<f64>> = (0..opts.population)
+                .map(|_| (0..d).map(|i| lower[i] + rng.random::<f64>() * (upper[i] - lower[i])).collect())
+                .collect();
+            let evals = evaluate_all(&pop);
+            (pop, evals, opts.population)
+        }
+    };
+    let np = pop.len();
     let mut scores: Vec<f64> = evals.iter().map(score).collect();
-    let mut n_evals = np;
     let best_of = |s: &[f64]| (0..s.len()).fold(0, |b, i| if s[i] > s[b] { i } else { b });
     let mut history = vec![scores[best_of(&scores)]];
     for generation in 1..=opts.generations {
         if !progress(generation - 1, history[history.len() - 1]) {
             break;
         }
+        let f = if opts.mutation_max > opts.mutation {
+            opts.mutation + rng.random::<f64>() * (opts.mutation_max - opts.mutation)
+        } else {
+            opts.mutation
+        };
+        let best = best_of(&scores);
         // Draw every trial vector first (sequential RNG), then evaluate them together.
         let trials: Vec<Vec<f64>> = (0..np)
             .map(|i| {
@@ -281,14 +363,22 @@ pub fn de_maximize<E: Clone>(
                         break k;
                     }
                 };
-                let a = pick(&mut rng, &[i]);
-                let b = pick(&mut rng, &[i, a]);
-                let c = pick(&mut rng, &[i, a, b]);
+                let (a, b, c) = match opts.strategy {
+                    DeStrategy::Rand1Bin => {
+                        let a = pick(&mut rng, &[i]);
+                        let b = pick(&mut rng, &[i, a]);
+                        (a, b, pick(&mut rng, &[i, a, b]))
+                    }
+                    DeStrategy::Best1Bin => {
+                        let b = pick(&mut rng, &[i, best]);
+                        (best, b, pick(&mut rng, &[i, best, b]))
+                    }
+                };
                 let forced = rng.random_range(0..d);
                 (0..d)
                     .map(|j| {
                         if j == forced || rng.random::<f64>() < opts.crossover {
-                            let v = pop[a][j] + opts.mutation * (pop[b][j] - pop[c][j]);
+                            let v = pop[a][j] + f * (pop[b][j] - pop[c][j]);
                             // Bounce back inside the bounds, between the base and the violated bound.
                             if v < lower[j] {
                                 lower[j] + rng.random::<f64>() * (pop[a][j] - lower[j])
@@ -318,7 +408,14 @@ pub fn de_maximize<E: Clone>(
     }
     progress(history.len() - 1, history[history.len() - 1]);
     let b = best_of(&scores);
-    Ok(DeOutcome { best_x: pop[b].clone(), best: evals[b].clone(), history, evaluations: n_evals })
+    Ok(DeOutcome {
+        best_x: pop[b].clone(),
+        best: evals[b].clone(),
+        history,
+        evaluations: n_evals,
+        population: pop,
+        population_evals: evals,
+    })
 }
 
 /// Maximize `problem.evaluate` within `[lower, upper]` by differential evolution. `progress`
@@ -334,7 +431,18 @@ pub fn fit_de(
     check_de(d, lower, upper, opts)?;
     let mut eval_all = |xs: &[Vec<f64>]| -> Vec<Evaluation> { xs.par_iter().map(|x| problem.evaluate(x)).collect() };
     let o = de_maximize(lower, upper, opts, &mut eval_all, &|e: &Evaluation| e.score, progress)?;
-    Ok(FitOutcome { best_x: o.best_x, best: o.best, history: o.history, evaluations: o.evaluations })
+    Ok(outcome(o))
+}
+
+fn outcome(o: DeOutcome<Evaluation>) -> FitOutcome {
+    FitOutcome {
+        best_x: o.best_x,
+        best: o.best,
+        history: o.history,
+        evaluations: o.evaluations,
+        population: o.population,
+        population_evals: o.population_evals,
+    }
 }
 
 /// The seed of restart `r` of a run seeded `seed`: restart 0 is `seed` itself, so one restart
@@ -365,63 +473,75 @@ impl RestartOutcome {
     }
 }
 
-/// Local polish of `start` by compass search within the bounds: each iteration scores the 2d
-/// points one step away along each axis (in parallel) and moves to the best if it improves,
-/// else halves the steps (starting at 5 % of each bound's width). Stops after about
-/// `max_evaluations` rollouts, or when every step is below 1e-6 of its width. Deterministic.
+/// Settings of [`polish`]: a small-population differential evolution that continues the best
+/// run from its best `members` (a narrow population whose difference vectors lie along the
+/// ridge the run has reached, so each generation of few rollouts climbs it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PolishOptions {
+    /// Rollouts at most (0: no polish); whole generations of `members` rollouts are run.
+    pub evaluations: usize,
+    /// Members kept from the best run (at least 4; fewer if the run had fewer).
+    pub members: usize,
+}
+
+impl Default for PolishOptions {
+    fn default() -> Self {
+        Self { evaluations: 0, members: 8 }
+    }
+}
+
+/// Polish `start` (a run of [`fit_de`]): its best `polish.members` members by score continue as
+/// a population of their own for `polish.evaluations / members` generations of `opts`'s DE
+/// (strategy, F and its dither, CR; seeded `opts.seed`). Elitist, so it never loses the run's
+/// best; its history continues the run's, its evaluations add to the run's. Deterministic.
 pub fn polish(
     problem: &FitProblem,
     start: &FitOutcome,
     lower: &[f64],
     upper: &[f64],
-    max_evaluations: usize,
-) -> FitOutcome {
-    let d = start.best_x.len();
-    let mut x = start.best_x.clone();
-    let mut best = start.best.clone();
-    let mut history = start.history.clone();
-    let mut evaluations = start.evaluations;
-    let mut step: Vec<f64> = (0..d).map(|i| 0.05 * (upper[i] - lower[i])).collect();
-    let mut used = 0;
-    while used + 2 * d <= max_evaluations && (0..d).any(|i| step[i] > 1e-6 * (upper[i] - lower[i])) {
-        let cands: Vec<Vec<f64>> = (0..2 * d)
-            .map(|k| {
-                let (i, sign) = (k / 2, if k % 2 == 0 { 1.0 } else { -1.0 });
-                let mut c = x.clone();
-                c[i] = (c[i] + sign * step[i]).clamp(lower[i], upper[i]);
-                c
-            })
-            .collect();
-        let evals: Vec<Evaluation> = cands.par_iter().map(|c| problem.evaluate(c)).collect();
-        used += 2 * d;
-        evaluations += 2 * d;
-        let k = (0..evals.len()).fold(0, |b, i| if evals[i].score > evals[b].score { i } else { b });
-        if evals[k].score > best.score {
-            x = cands[k].clone();
-            best = evals[k].clone();
-        } else {
-            step.iter_mut().for_each(|s| *s *= 0.5);
-        }
-        history.push(best.score);
+    opts: &DeOptions,
+    polish: &PolishOptions,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<FitOutcome, InputError> {
+    if polish.members < 4 {
+        return Err(InputError::new("polish_members", format!("must be >= 4, got {}", polish.members)));
     }
-    FitOutcome { best_x: x, best, history, evaluations }
+    let mut order: Vec<usize> = (0..start.population.len()).collect();
+    // Best first; ties keep member order (a stable sort), so the result is deterministic.
+    order.sort_by(|&a, &b| start.population_evals[b].score.total_cmp(&start.population_evals[a].score));
+    order.truncate(polish.members.min(order.len()));
+    let members = order.len();
+    let pop: Vec<Vec<f64>> = order.iter().map(|&i| start.population[i].clone()).collect();
+    let evals: Vec<Evaluation> = order.iter().map(|&i| start.population_evals[i].clone()).collect();
+    let o = DeOptions { generations: polish.evaluations / members, ..*opts };
+    let mut eval_all = |xs: &[Vec<f64>]| -> Vec<Evaluation> { xs.par_iter().map(|x| problem.evaluate(x)).collect() };
+    let d = de_maximize_from(lower, upper, &o, Some((pop, evals)), &mut eval_all, &|e: &Evaluation| e.score, progress)?;
+    let mut history = start.history.clone();
+    history.extend_from_slice(&d.history[1..]);
+    let evaluations = start.evaluations + d.evaluations;
+    // The start's best is a member and the DE is elitist, so the polish never loses it.
+    Ok(FitOutcome { history, evaluations, ..outcome(d) })
 }
 
 /// `restarts` independent seeded runs of [`fit_de`] (restart r seeded [`restart_seed`]`(opts.seed,
 /// r)`), one after another, each evaluating its population in parallel; the best by score wins
-/// and is refined by [`polish`] with up to `polish_evaluations` rollouts (0: none). `progress`
-/// gets (generation counted over all restarts, best score so far) and may stop the fit.
+/// and is refined by [`polish`] (seeded `restart_seed(opts.seed, restarts)`; none when
+/// `polish.evaluations` is 0). `progress` gets (generation counted over all restarts and the
+/// polish, best score so far) and may stop the fit.
 pub fn fit_de_restarts(
     problem: &FitProblem,
     lower: &[f64],
     upper: &[f64],
     opts: &DeOptions,
     restarts: usize,
-    polish_evaluations: usize,
+    polish_opts: &PolishOptions,
     progress: &mut dyn FnMut(usize, f64) -> bool,
 ) -> Result<RestartOutcome, InputError> {
     if restarts == 0 {
         return Err(InputError::new("restarts", "must be >= 1"));
+    }
+    if polish_opts.evaluations > 0 && polish_opts.members < 4 {
+        return Err(InputError::new("polish_members", format!("must be >= 4, got {}", polish_opts.members)));
     }
     let mut runs: Vec<FitOutcome> = Vec::with_capacity(restarts);
     let mut stopped = false;
@@ -440,8 +560,11 @@ pub fn fit_de_restarts(
         }
     }
     let best = (0..runs.len()).fold(0, |b, i| if runs[i].best.score > runs[b].best.score { i } else { b });
-    let polished = if polish_evaluations > 0 && !stopped {
-        polish(problem, &runs[best], lower, upper, polish_evaluations)
+    let polished = if polish_opts.evaluations > 0 && !stopped {
+        let o = DeOptions { seed: restart_seed(opts.seed, restarts), ..*opts };
+        let offset = restarts * (opts.generations + 1);
+        let mut inner = |g: usize, best: f64| progress(offset + g, best);
+        polish(problem, &runs[best], lower, upper, &o, polish_opts, &mut inner)?
     } else {
         runs[best].clone()
     };
@@ -505,7 +628,7 @@ mod tests {
         let hi = [5.85e-5, 0.010, 5.49e-5, 0.035, 1.0, 0.2];
         let opts = DeOptions { population: 4, generations: 1, seed: 11, ..DeOptions::default() };
         let mut calls = vec![];
-        let r = fit_de_restarts(&p, &lo, &hi, &opts, 3, 0, &mut |g, _| {
+        let r = fit_de_restarts(&p, &lo, &hi, &opts, 3, &PolishOptions::default(), &mut |g, _| {
             calls.push(g);
             true
         })
@@ -519,10 +642,78 @@ mod tests {
         assert_eq!(r.evaluations(), 3 * 4 * 2);
         assert_eq!(calls, (0..6).collect::<Vec<_>>(), "progress counts generations over all restarts");
         assert_eq!(r.best_run(), &r.runs[r.best], "no polish asked for");
-        assert!(fit_de_restarts(&p, &lo, &hi, &opts, 0, 0, &mut |_, _| true).is_err());
-        let q = fit_de_restarts(&p, &lo, &hi, &opts, 3, 24, &mut |_, _| true).unwrap();
+        assert!(fit_de_restarts(&p, &lo, &hi, &opts, 0, &PolishOptions::default(), &mut |_, _| true).is_err());
+        let po = PolishOptions { evaluations: 24, members: 8 };
+        let q = fit_de_restarts(&p, &lo, &hi, &opts, 3, &po, &mut |_, _| true).unwrap();
         assert!(q.best_run().best.score >= q.runs[q.best].best.score, "the polish never loses");
         assert_eq!(q.evaluations(), 3 * 4 * 2 + 24);
+    }
+
+    #[test]
+    fn best1bin_with_dither_is_deterministic_and_rand1bin_without_dither_is_unchanged() {
+        let x = [4.65e-5, 0.002, 4.1e-5, 0.03, 0.2, 0.05];
+        let p = self_generated(&x);
+        let lo = [3.45e-5, 0.0004, 2.71e-5, 0.015, 0.0, 0.0];
+        let hi = [5.85e-5, 0.010, 5.49e-5, 0.035, 1.0, 0.2];
+        let best = DeOptions {
+            population: 8,
+            generations: 3,
+            seed: 7,
+            mutation: 0.5,
+            mutation_max: 1.0,
+            crossover: 0.7,
+            strategy: DeStrategy::Best1Bin,
+        };
+        let a = fit_de(&p, &lo, &hi, &best, &mut |_, _| true).unwrap();
+        assert_eq!(a, fit_de(&p, &lo, &hi, &best, &mut |_, _| true).unwrap());
+        assert!(a.history.windows(2).all(|w| w[1] >= w[0]));
+        assert_eq!(a.population.len(), 8);
+        assert!(a.population.iter().all(|m| (0..6).all(|j| lo[j] <= m[j] && m[j] <= hi[j])));
+        let fixed = DeOptions { mutation_max: 0.5, ..best };
+        assert_ne!(a, fit_de(&p, &lo, &hi, &fixed, &mut |_, _| true).unwrap(), "the dither draws F");
+        // The plain constructor is rand/1/bin with a fixed F, as DeOptions was before dithering.
+        let r = DeOptions::rand1bin(8, 3, 7, 0.7, 0.9);
+        assert_eq!(r, DeOptions { population: 8, generations: 3, seed: 7, ..DeOptions::default() });
+        let bad = DeOptions { mutation_max: 0.4, ..best };
+        assert!(fit_de(&p, &lo, &hi, &bad, &mut |_, _| true).unwrap_err().to_string().contains("dither"));
+    }
+
+    #[test]
+    fn polish_continues_the_best_members_and_never_loses() {
+        let x = [4.65e-5, 0.002, 4.1e-5, 0.03, 0.2, 0.05];
+        let p = self_generated(&x);
+        let lo = [3.45e-5, 0.0004, 2.71e-5, 0.015, 0.0, 0.0];
+        let hi = [5.85e-5, 0.010, 5.49e-5, 0.035, 1.0, 0.2];
+        let opts = DeOptions {
+            population: 12,
+            generations: 2,
+            seed: 3,
+            mutation: 0.5,
+            mutation_max: 1.0,
+            crossover: 0.7,
+            strategy: DeStrategy::Best1Bin,
+        };
+        let run = fit_de(&p, &lo, &hi, &opts, &mut |_, _| true).unwrap();
+        let po = PolishOptions { evaluations: 20, members: 5 };
+        let mut calls = 0;
+        let q = polish(&p, &run, &lo, &hi, &opts, &po, &mut |_, _| {
+            calls += 1;
+            true
+        })
+        .unwrap();
+        assert_eq!(q.population.len(), 5, "the best 5 members continue");
+        assert_eq!(q.evaluations, run.evaluations + 20, "4 generations of 5");
+        assert_eq!(q.history.len(), run.history.len() + 4);
+        assert_eq!(calls, 5);
+        assert!(q.best.score >= run.best.score);
+        assert!(q.history.windows(2).all(|w| w[1] >= w[0]));
+        // Its start is the run's best members: their worst is no better than any member dropped.
+        let mut s: Vec<f64> = run.population_evals.iter().map(|e| e.score).collect();
+        s.sort_by(|a, b| b.total_cmp(a));
+        assert!(q.population_evals.iter().all(|e| e.score >= s[4]));
+        let few = PolishOptions { evaluations: 20, members: 3 };
+        assert!(polish(&p, &run, &lo, &hi, &opts, &few, &mut |_, _| true).is_err());
+        assert!(fit_de_restarts(&p, &lo, &hi, &opts, 1, &few, &mut |_, _| true).is_err());
     }
 
     #[test]
