@@ -76,8 +76,9 @@ EVAL_KWARGS = ACTION_KWARGS + ("plant",)
 FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES] + [f"rmse_{k}" for k in SERIES] \
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
-    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 32, "fit_generations": 25,
-                "fit_restarts": 3, "fit_polish": 480, "trajopt_knots": 8, "trajopt_population": 16,
+    # The open-loop fit: `frogtongue fit`'s own defaults (frogtongue.fit.DEFAULT_*).
+    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 32, "fit_generations": 15,
+                "fit_restarts": 3, "fit_polish": 3000, "trajopt_knots": 8, "trajopt_population": 16,
                 "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,
                 "trajopt_init_spread": 1.0, "gif_frames": 60,
                 "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,

@@ -335,9 +335,11 @@ def table1(trials: Optional[Sequence] = None, *, population: int = 32, generatio
     fits = []
     for tr in trials:
         plant = fitmod.plant_for_trial(tr, family)
-        # One plain DE run (no restarts, no polish): the budget docs/experiments.md reports.
+        # One plain rand/1/bin DE run (F 0.7, CR 0.9; no restarts, no polish): the budget and
+        # algorithm docs/experiments.md reports (frogtongue fit's defaults moved on since).
         fits.append((tr, plant, fitmod.fit_trial(tr, plant, population=population, generations=generations,
-                                                 restarts=1, polish_evaluations=0, seed=seed, progress=progress)))
+                                                 restarts=1, polish_evaluations=0, strategy="rand1bin", mutation=0.7,
+                                                 crossover=0.9, seed=seed, progress=progress)))
     rows = []
     for tr, plant, f in fits:
         p = f.params

@@ -359,7 +359,7 @@ impl NativeEnvBatch {
                 Some(b) => TrajoptProblem::with_base(&self.batch, reference, knots, b)?,
             })
         })?;
-        let opts = DeOptions { population, generations, seed, mutation, crossover };
+        let opts = DeOptions::rand1bin(population, generations, seed, mutation, crossover);
         let total = restarts.max(1) * (generations + 1) - 1;
         let mut callback_error: Option<PyErr> = None;
         let outcome = detached(py, "trajopt", || {

@@ -27,7 +27,7 @@
 
 use crate::batch::{ActionMode, EnvBatch, EpisodeSpec, Task, ACTION_LEN};
 use crate::error::{Error, InputError};
-use crate::fit::{de_maximize_from, restart_seed, DeOptions, DIVERGED_SCORE};
+use crate::fit::{de_maximize_from, restart_seed, DeOptions, DeStart, DIVERGED_SCORE};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
@@ -375,7 +375,8 @@ impl TrajoptProblem {
                 stopped |= !go;
                 go
             };
-            let out = de_maximize_from(&lo, &hi, &o, &mut initial, &mut eval_all, &|s: &f64| *s, &mut inner)?;
+            let out =
+                de_maximize_from(&lo, &hi, &o, DeStart::Drawn(&mut initial), &mut eval_all, &|s: &f64| *s, &mut inner)?;
             if let Some(e) = failure.take() {
                 return Err(e);
             }
