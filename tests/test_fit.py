@@ -240,6 +240,10 @@ def test_flip_check_rejects_a_strike_whose_tongue_stays_in():
 # objective and bounds (benchmarks/fit_restarts.py's settings: population 48, dithered mutation
 # 0.5-1, recombination 0.7, no polish, tolerances off). About 15 s of CPU for the fit and 80 s for
 # scipy per trial; CI runs one trial, FROGTONGUE_FIT_ALL_TRIALS=1 all nine (docs/fitting.md).
+# Issue 12 item 1 asks for every shipped trial; the default meets it on 2 of the 9 (L-2_t2 by
+# 0.0002, L-3_t2 by less), so the all-trials run fails on 7. CI's trial is one of the two: a
+# guard against a regression of the fit (the previous default failed it by 0.015), not proof of
+# the requirement.
 _SCIPY_TRIALS = _FLIP_TRIALS if _ALL else ["L-2_t2"]
 
 
