@@ -51,6 +51,7 @@ import time
 from typing import Optional, Sequence
 
 import numpy as np
+from frogtongue.fit import DEFAULT_GENERATIONS, DEFAULT_POLISH_EVALUATIONS, DEFAULT_POPULATION, DEFAULT_RESTARTS
 
 from .train import EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials_by_id
 
@@ -77,8 +78,9 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     # The open-loop fit: `frogtongue fit`'s own defaults (frogtongue.fit.DEFAULT_*).
-    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": 32, "fit_generations": 15,
-                "fit_restarts": 3, "fit_polish": 3000, "trajopt_knots": 8, "trajopt_population": 16,
+    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": DEFAULT_POPULATION,
+                "fit_generations": DEFAULT_GENERATIONS, "fit_restarts": DEFAULT_RESTARTS,
+                "fit_polish": DEFAULT_POLISH_EVALUATIONS, "trajopt_knots": 8, "trajopt_population": 16,
                 "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,
                 "trajopt_init_spread": 1.0, "gif_frames": 60,
                 "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,
