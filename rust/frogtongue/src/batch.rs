@@ -1661,6 +1661,7 @@ fn write_observation(cfg: &EnvConfig, refs: &[Arc<Reference>], slot: &mut Slot, 
 mod tests {
     use super::*;
     use crate::actuation::{ExcitationSource, OpenLoop};
+    use crate::observables::Trajectory;
     use crate::params::PulseParams;
     use crate::sim::{simulate, SimOptions};
 
@@ -1745,10 +1746,10 @@ mod tests {
         }
     }
 
-    #[test]
-    fn raw_held_inputs_reproduce_simulate_bit_for_bit() {
-        // A held raw action is the open-loop rollout with constant inputs on the same grid.
-        let model = Model::preset("litoria-caerulea").unwrap();
+    /// 50 steps of one held raw action in a TongueTrack batch of `model`, and the open-loop
+    /// rollout with the same constant inputs on the same grid: (the env's state, its buffers,
+    /// the rollout).
+    fn held_raw_inputs_run(model: &Model) -> (EnvState, Bufs, Trajectory) {
         let mut cfg = track_cfg();
         cfg.action_mode = ActionMode::Raw;
         let mut b = EnvBatch::new(cfg, vec![model.clone()], vec![reference(50)], 1, None).unwrap();
@@ -1768,8 +1769,14 @@ mod tests {
         ol.excitation = c.iter().map(|&v| ExcitationSource::Constant(v as f32 as f64)).collect();
         let mut opts = SimOptions::new(-0.01, 0.05);
         opts.output_rate_hz = 20.0;
-        let traj = simulate(&model, &mut ol, &model.initial_state(), &opts).unwrap();
-        let st = b.get_state(0).unwrap();
+        let traj = simulate(model, &mut ol, &model.initial_state(), &opts).unwrap();
+        (b.get_state(0).unwrap(), bf, traj)
+    }
+
+    #[test]
+    fn raw_held_inputs_reproduce_simulate_bit_for_bit() {
+        // A held raw action is the open-loop rollout with constant inputs on the same grid.
+        let (st, bf, traj) = held_raw_inputs_run(&Model::preset("litoria-caerulea").unwrap());
         let last = traj.len() - 1;
         assert_eq!(traj.row(&traj.q, last), &st.y[..4]);
         assert_eq!(traj.row(&traj.activation, last), &st.y[8..]);
@@ -1978,28 +1985,7 @@ mod tests {
 
     #[test]
     fn soft_held_raw_inputs_reproduce_simulate_bit_for_bit() {
-        let model = soft();
-        let mut cfg = track_cfg();
-        cfg.action_mode = ActionMode::Raw;
-        let mut b = EnvBatch::new(cfg, vec![model.clone()], vec![reference(50)], 1, None).unwrap();
-        let mut bf = bufs(&b);
-        b.reset(0, spec(), &mut bf.obs).unwrap();
-        let (tau, c) = (-4.0e-5, [0.3, 0.02]);
-        for _ in 0..50 {
-            step(&mut b, &mut bf, &[tau as f32, c[0] as f32, c[1] as f32]);
-        }
-        let mut ol = OpenLoop::silent(2);
-        ol.set_pulses(&[PulseParams {
-            onset_s: -1.0,
-            torque_n_m: tau as f32 as f64,
-            duration_s: None,
-            until_closed: false,
-        }]);
-        ol.excitation = c.iter().map(|&v| ExcitationSource::Constant(v as f32 as f64)).collect();
-        let mut opts = SimOptions::new(-0.01, 0.05);
-        opts.output_rate_hz = 20.0;
-        let traj = simulate(&model, &mut ol, &model.initial_state(), &opts).unwrap();
-        let st = b.get_state(0).unwrap();
+        let (st, bf, traj) = held_raw_inputs_run(&soft());
         let last = traj.len() - 1;
         assert_eq!(traj.row(&traj.q, last), &st.y[..4]);
         assert_eq!(traj.row(&traj.soft_length_m, last), &st.y[10..13]);
