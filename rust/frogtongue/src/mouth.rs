@@ -31,27 +31,27 @@ use crate::params::{BoneParams, ContactParams, PlantParams};
 
 /// An edge of a counter-clockwise polygon.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Edge {
-    a: Vector2<f64>,
+pub(crate) struct Edge {
+    pub(crate) a: Vector2<f64>,
     /// Unit direction a → b.
-    t: Vector2<f64>,
-    len: f64,
+    pub(crate) t: Vector2<f64>,
+    pub(crate) len: f64,
     /// Outward unit normal (right of the direction of travel).
-    n: Vector2<f64>,
+    pub(crate) n: Vector2<f64>,
     /// The edge's bounding box (broad phase: a feature of this edge, or of the corner at its
     /// start `a`, can touch a capsule only if the capsule's box grown by r overlaps it).
-    lo: Vector2<f64>,
-    hi: Vector2<f64>,
+    pub(crate) lo: Vector2<f64>,
+    pub(crate) hi: Vector2<f64>,
 }
 
 /// A convex vertex with the directions of its incoming and outgoing edges.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Corner {
+pub(crate) struct Corner {
     /// Index of the edge starting at this vertex (whose box contains it).
-    edge: usize,
-    v: Vector2<f64>,
-    t_in: Vector2<f64>,
-    t_out: Vector2<f64>,
+    pub(crate) edge: usize,
+    pub(crate) v: Vector2<f64>,
+    pub(crate) t_in: Vector2<f64>,
+    pub(crate) t_out: Vector2<f64>,
 }
 
 /// One bone outline, fixed in a body.
@@ -62,15 +62,15 @@ pub struct Bone {
     pub body: usize,
     /// Vertices in the body frame, counter-clockwise.
     pub outline_m: Vec<Vector2<f64>>,
-    edges: Vec<Edge>,
-    corners: Vec<Corner>,
-    bbox_min: Vector2<f64>,
-    bbox_max: Vector2<f64>,
+    pub(crate) edges: Vec<Edge>,
+    pub(crate) corners: Vec<Corner>,
+    pub(crate) bbox_min: Vector2<f64>,
+    pub(crate) bbox_max: Vector2<f64>,
     /// The capsules tested against this bone: (segment index, whether its proximal end is also
     /// tested — only for the first one, so a joint shared by two capsules is tested once).
-    pairs: Vec<(usize, bool)>,
+    pub(crate) pairs: Vec<(usize, bool)>,
     /// The joints whose positions its capsules use: (first, last), first > last without any.
-    joints: (usize, usize),
+    pub(crate) joints: (usize, usize),
 }
 
 impl Bone {
@@ -120,7 +120,7 @@ impl Bone {
     }
 
     /// Most contacts this bone can have at once (every feature of every paired capsule).
-    fn max_features(&self) -> usize {
+    pub(crate) fn max_features(&self) -> usize {
         self.pairs.iter().map(|&(_, prox)| (1 + prox as usize) * self.edges.len() + self.corners.len()).sum()
     }
 
@@ -251,6 +251,135 @@ pub struct ContactPoint {
     pub friction_force_n: f64,
 }
 
+/// The endpoint `p` of a capsule of radius `r` against the edge from `a` (unit direction `t`,
+/// length `len`, outward normal `n`), all in the bone's frame: the contact point on the edge,
+/// the normal out of the bone and the depth; None when the endpoint's projection falls outside
+/// the edge or it does not touch.
+#[inline(always)]
+pub(crate) fn end_edge_touch(
+    p: Vector2<f64>,
+    a: Vector2<f64>,
+    t: Vector2<f64>,
+    n: Vector2<f64>,
+    len: f64,
+    r: f64,
+) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
+    let w = p - a;
+    let along = w.dot(&t);
+    if !(0.0..=len).contains(&along) {
+        return None;
+    }
+    let d = w.dot(&n);
+    if d >= r || d <= -r {
+        return None;
+    }
+    Some((a + t * along, n, r - d))
+}
+
+/// The convex corner `v` (incoming and outgoing edge directions `t_in`, `t_out`) against the
+/// axis `a`–`b` of a capsule of radius `r`, in the bone's frame: the corner, the normal from it
+/// toward the axis's closest point and the depth; None outside the corner's normal cone or
+/// without touching.
+#[inline(always)]
+pub(crate) fn corner_touch(
+    a: Vector2<f64>,
+    b: Vector2<f64>,
+    v: Vector2<f64>,
+    t_in: Vector2<f64>,
+    t_out: Vector2<f64>,
+    r: f64,
+) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
+    let ab = b - a;
+    let inv_len2 = 1.0 / ab.norm_squared();
+    let t = ((v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
+    let w = a + ab * t - v;
+    let d2 = w.norm_squared();
+    if d2 >= r * r || w.dot(&t_in) < 0.0 || w.dot(&t_out) > 0.0 {
+        return None;
+    }
+    let d = d2.sqrt();
+    if d <= 0.0 {
+        return None;
+    }
+    Some((v, w / d, r - d))
+}
+
+/// A feature that [`Bone::scan`] keeps, by index into the bone's tables: the endpoint at joint
+/// `joint` of the capsule of `pairs[pair]` against `edges[edge]`, or `corners[corner]` against
+/// the axis of `pairs[pair]`'s capsule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Near {
+    EndEdge { pair: usize, joint: usize, edge: usize },
+    Corner { pair: usize, corner: usize },
+}
+
+impl Bone {
+    /// The full scan of a feature-list rebuild, from the joints in the bone's frame (`local[j]`)
+    /// and the capsule radius of each paired segment (`radius(seg)`): hands `keep` every
+    /// feature less than `skin` from contact (or NaN), in the order its contacts are summed —
+    /// broad phase on the bone's box, then each edge's box, then the feature — and returns the
+    /// least distance from contact of any feature left out (the list's reach, before the
+    /// allowance for rounding).
+    #[inline(always)]
+    pub(crate) fn scan(
+        &self,
+        local: &[Vector2<f64>],
+        radius: impl Fn(usize) -> f64,
+        skin: f64,
+        mut keep: impl FnMut(Near),
+    ) -> f64 {
+        let mut reach = f64::INFINITY;
+        for (pi, &(seg, proximal)) in self.pairs.iter().enumerate() {
+            let r = radius(seg);
+            let (a, b) = (local[seg], local[seg + 1]);
+            let (lo, hi) = (a.inf(&b), b.sup(&a));
+            // Broad phase: the capsule's box against the bone's (which holds every edge's).
+            let gap = box_gap(lo, hi, self.bbox_min, self.bbox_max) - r;
+            if gap >= skin {
+                reach = reach.min(gap);
+                continue;
+            }
+            // Mid phase: per edge (its endpoint features and the corner at its start).
+            let ends: &[(Vector2<f64>, usize)] = if proximal { &[(b, seg + 1), (a, seg)] } else { &[(b, seg + 1)] };
+            let near = |e: &Edge| box_gap(lo, hi, e.lo, e.hi) - r;
+            for &(p, joint) in ends {
+                for (i, e) in self.edges.iter().enumerate() {
+                    let gap = near(e);
+                    let slack = if gap >= skin {
+                        gap
+                    } else {
+                        let w = p - e.a;
+                        let along = w.dot(&e.t);
+                        (-along).max(along - e.len).max(w.dot(&e.n).abs() - r)
+                    };
+                    if slack < skin || slack.is_nan() {
+                        keep(Near::EndEdge { pair: pi, joint, edge: i });
+                    } else {
+                        reach = reach.min(slack);
+                    }
+                }
+            }
+            let ab = b - a;
+            let inv_len2 = 1.0 / ab.norm_squared();
+            for (ci, cr) in self.corners.iter().enumerate() {
+                let gap = near(&self.edges[cr.edge]);
+                let slack = if gap >= skin {
+                    gap
+                } else {
+                    let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
+                    (a + ab * t - cr.v).norm() - r
+                };
+                if slack < skin || slack.is_nan() {
+                    keep(Near::Corner { pair: pi, corner: ci });
+                } else {
+                    reach = reach.min(slack);
+                }
+            }
+        }
+        reach
+    }
+}
+
 /// A contact feature that a rebuild of a bone's feature list found within reach of a capsule,
 /// with the bone geometry its test reads copied in (the hot path touches no other table).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -278,34 +407,10 @@ impl Feature {
     #[inline(always)]
     fn touch(&self, pts: &[Vector2<f64>], r: f64) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
         match *self {
-            Feature::EndEdge { joint, a, t, n, len, .. } => {
-                let w = pts[joint as usize] - a;
-                let along = w.dot(&t);
-                if !(0.0..=len).contains(&along) {
-                    return None;
-                }
-                let d = w.dot(&n);
-                if d >= r || d <= -r {
-                    return None;
-                }
-                Some((a + t * along, n, r - d))
-            }
+            Feature::EndEdge { joint, a, t, n, len, .. } => end_edge_touch(pts[joint as usize], a, t, n, len, r),
             Feature::Corner { seg, v, t_in, t_out } => {
                 let seg = seg as usize;
-                let (a, b) = (pts[seg], pts[seg + 1]);
-                let ab = b - a;
-                let inv_len2 = 1.0 / ab.norm_squared();
-                let t = ((v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
-                let w = a + ab * t - v;
-                let d2 = w.norm_squared();
-                if d2 >= r * r || w.dot(&t_in) < 0.0 || w.dot(&t_out) > 0.0 {
-                    return None;
-                }
-                let d = d2.sqrt();
-                if d <= 0.0 {
-                    return None;
-                }
-                Some((v, w / d, r - d))
+                corner_touch(pts[seg], pts[seg + 1], v, t_in, t_out, r)
             }
         }
     }
@@ -411,15 +516,15 @@ impl Snapshot {
 
 /// Where a contact is emitted: the world transform of the bone's body.
 #[derive(Clone, Copy)]
-struct Frame {
-    o: Vector2<f64>,
-    c: f64,
-    s: f64,
+pub(crate) struct Frame {
+    pub(crate) o: Vector2<f64>,
+    pub(crate) c: f64,
+    pub(crate) s: f64,
 }
 
 impl Frame {
     #[inline(always)]
-    fn of(k: &Kinematics, body: usize) -> Self {
+    pub(crate) fn of(k: &Kinematics, body: usize) -> Self {
         if body == 0 {
             Self { o: Vector2::zeros(), c: 1.0, s: 0.0 }
         } else {
@@ -429,14 +534,14 @@ impl Frame {
 
     /// World → body frame: p_l = Rᵀ (p − o).
     #[inline(always)]
-    fn to_local(self, p: Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn to_local(self, p: Vector2<f64>) -> Vector2<f64> {
         let d = p - self.o;
         Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y)
     }
 
     /// Body → world rotation of a vector.
     #[inline(always)]
-    fn rotate(self, v: Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn rotate(self, v: Vector2<f64>) -> Vector2<f64> {
         Vector2::new(self.c * v.x - self.s * v.y, self.s * v.x + self.c * v.y)
     }
 }
@@ -444,7 +549,7 @@ impl Frame {
 /// Separation of two axis-aligned boxes (≤ 0 when they overlap): a lower bound on the distance
 /// between any point of one and any point of the other.
 #[inline(always)]
-fn box_gap(lo: Vector2<f64>, hi: Vector2<f64>, olo: Vector2<f64>, ohi: Vector2<f64>) -> f64 {
+pub(crate) fn box_gap(lo: Vector2<f64>, hi: Vector2<f64>, olo: Vector2<f64>, ohi: Vector2<f64>) -> f64 {
     (olo.x - hi.x).max(olo.y - hi.y).max(lo.x - ohi.x).max(lo.y - ohi.y)
 }
 
@@ -760,56 +865,21 @@ impl Mouth {
     /// features less than the skin from contact, in the full scan's order, and record the
     /// reach (how far the least close feature left out is from contact).
     fn rebuild(&self, k: &Kinematics, bone: &Bone, local: &[Vector2<f64>], fc: &mut FeatureCache) {
-        let skin = self.skin_m;
         fc.features.clear();
-        let mut reach = f64::INFINITY;
-        for &(seg, proximal) in &bone.pairs {
-            let r = self.capsule_radius_m(k, seg);
-            let (a, b) = (local[seg], local[seg + 1]);
-            let (lo, hi) = (a.inf(&b), b.sup(&a));
-            // Broad phase: the capsule's box against the bone's (which holds every edge's).
-            let gap = box_gap(lo, hi, bone.bbox_min, bone.bbox_max) - r;
-            if gap >= skin {
-                reach = reach.min(gap);
-                continue;
-            }
-            // Mid phase: per edge (its endpoint features and the corner at its start).
-            let ends: &[(Vector2<f64>, usize)] = if proximal { &[(b, seg + 1), (a, seg)] } else { &[(b, seg + 1)] };
-            let near = |e: &Edge| box_gap(lo, hi, e.lo, e.hi) - r;
-            for &(p, joint) in ends {
-                for e in &bone.edges {
-                    let gap = near(e);
-                    let slack = if gap >= skin {
-                        gap
-                    } else {
-                        let w = p - e.a;
-                        let along = w.dot(&e.t);
-                        (-along).max(along - e.len).max(w.dot(&e.n).abs() - r)
-                    };
-                    if slack < skin || slack.is_nan() {
-                        fc.features.push(Feature::end_edge(seg, joint, e));
-                    } else {
-                        reach = reach.min(slack);
+        let features = &mut fc.features;
+        let reach = bone.scan(
+            local,
+            |seg| self.capsule_radius_m(k, seg),
+            self.skin_m,
+            |near| {
+                features.push(match near {
+                    Near::EndEdge { pair, joint, edge } => {
+                        Feature::end_edge(bone.pairs[pair].0, joint, &bone.edges[edge])
                     }
-                }
-            }
-            let ab = b - a;
-            let inv_len2 = 1.0 / ab.norm_squared();
-            for cr in &bone.corners {
-                let gap = near(&bone.edges[cr.edge]);
-                let slack = if gap >= skin {
-                    gap
-                } else {
-                    let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
-                    (a + ab * t - cr.v).norm() - r
-                };
-                if slack < skin || slack.is_nan() {
-                    fc.features.push(Feature::corner(seg, cr));
-                } else {
-                    reach = reach.min(slack);
-                }
-            }
-        }
+                    Near::Corner { pair, corner } => Feature::corner(bone.pairs[pair].0, &bone.corners[corner]),
+                })
+            },
+        );
         let finite = local.iter().all(|p| p.x.is_finite() && p.y.is_finite());
         // A hair less than measured, for the rounding of the distances themselves.
         fc.reach_m = if finite { reach - 1e-12 } else { f64::NEG_INFINITY };

@@ -16,101 +16,15 @@
 use nalgebra::Vector2;
 
 use crate::chain::{cross, perp, Kinematics};
-use crate::mouth::{ContactLaw, ContactPoint, ContactScratch, Mouth};
+use crate::mouth::{corner_touch, end_edge_touch, Bone, ContactLaw, ContactPoint, ContactScratch, Frame, Mouth, Near};
 use crate::soft::Soft;
-
-/// An edge of a counter-clockwise polygon (as in [`crate::mouth`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Edge {
-    a: Vector2<f64>,
-    t: Vector2<f64>,
-    len: f64,
-    n: Vector2<f64>,
-    lo: Vector2<f64>,
-    hi: Vector2<f64>,
-}
-
-/// A convex vertex with the directions of its incoming and outgoing edges.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Corner {
-    edge: usize,
-    v: Vector2<f64>,
-    t_in: Vector2<f64>,
-    t_out: Vector2<f64>,
-}
-
-/// One bone outline in its body's frame, with the capsules tested against it.
-#[derive(Debug, Clone, PartialEq)]
-struct Bone {
-    body: usize,
-    edges: Vec<Edge>,
-    corners: Vec<Corner>,
-    bbox_min: Vector2<f64>,
-    bbox_max: Vector2<f64>,
-    /// (segment, whether its proximal end is tested too).
-    pairs: Vec<(usize, bool)>,
-    /// The joints its capsules use: (first, last), first > last without any.
-    joints: (usize, usize),
-}
-
-impl Bone {
-    /// The bone of `mouth.bones[i]`, its edges and corners formed from the stored
-    /// (counter-clockwise) outline with the arithmetic of [`crate::mouth`], so the same values.
-    fn of(mouth: &Mouth, i: usize) -> Self {
-        let b = &mouth.bones[i];
-        let pts = &b.outline_m;
-        let m = pts.len();
-        let edges: Vec<Edge> = (0..m)
-            .map(|i| {
-                let (a, b) = (pts[i], pts[(i + 1) % m]);
-                let d = b - a;
-                let len = d.norm();
-                let t = d / len;
-                Edge { a, t, len, n: Vector2::new(t.y, -t.x), lo: a.inf(&b), hi: a.sup(&b) }
-            })
-            .collect();
-        let corners = (0..m)
-            .filter_map(|i| {
-                let (t_in, t_out) = (edges[(i + m - 1) % m].t, edges[i].t);
-                (cross(t_in, t_out) > 0.0).then_some(Corner { edge: i, v: pts[i], t_in, t_out })
-            })
-            .collect();
-        let (mut bbox_min, mut bbox_max) = (pts[0], pts[0]);
-        for v in pts {
-            bbox_min = bbox_min.inf(v);
-            bbox_max = bbox_max.sup(v);
-        }
-        let mut pairs = Vec::new();
-        for (s, r) in mouth.radius_m.iter().enumerate() {
-            if r.is_some() && s > b.body {
-                let first = pairs.is_empty();
-                pairs.push((s, first));
-            }
-        }
-        let joints = match (pairs.first(), pairs.last()) {
-            (Some(f), Some(l)) => (f.0, l.0 + 1),
-            _ => (1, 0),
-        };
-        Self { body: b.body, edges, corners, bbox_min, bbox_max, pairs, joints }
-    }
-
-    fn max_features(&self) -> usize {
-        self.pairs.iter().map(|&(_, prox)| (1 + prox as usize) * self.edges.len() + self.corners.len()).sum()
-    }
-}
-
-/// A contact feature of a rebuilt list.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Feature {
-    EndEdge { pair: u16, joint: u16, edge: u16 },
-    Corner { pair: u16, corner: u16 },
-}
 
 /// One bone's feature list, how far the tongue may move before it must be rebuilt, and where
 /// the joints and radii were when it was built.
 #[derive(Debug, Clone, Default)]
 struct FeatureCache {
-    features: Vec<Feature>,
+    /// The features [`Bone::scan`] kept, in its order.
+    features: Vec<Near>,
     /// −∞ = no valid list.
     reach_m: f64,
     built_m: Vec<Vector2<f64>>,
@@ -140,41 +54,6 @@ pub struct SoftContactScratch {
     anchor: Anchor,
 }
 
-/// The world transform of a bone's body.
-#[derive(Clone, Copy)]
-struct Frame {
-    o: Vector2<f64>,
-    c: f64,
-    s: f64,
-}
-
-impl Frame {
-    #[inline(always)]
-    fn of(k: &Kinematics, body: usize) -> Self {
-        if body == 0 {
-            Self { o: Vector2::zeros(), c: 1.0, s: 0.0 }
-        } else {
-            Self { o: k.joint_m[body - 1], c: k.cos[body - 1], s: k.sin[body - 1] }
-        }
-    }
-
-    #[inline(always)]
-    fn to_local(self, p: Vector2<f64>) -> Vector2<f64> {
-        let d = p - self.o;
-        Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y)
-    }
-
-    #[inline(always)]
-    fn rotate(self, v: Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(self.c * v.x - self.s * v.y, self.s * v.x + self.c * v.y)
-    }
-}
-
-#[inline(always)]
-fn box_gap(lo: Vector2<f64>, hi: Vector2<f64>, olo: Vector2<f64>, ohi: Vector2<f64>) -> f64 {
-    (olo.x - hi.x).max(olo.y - hi.y).max(lo.x - ohi.x).max(lo.y - ohi.y)
-}
-
 /// Largest growth of the capsule radius of the segments in `pairs` since `then`.
 #[inline(always)]
 fn radius_growth(pairs: &[(usize, bool)], now: &[f64], then: &[f64]) -> f64 {
@@ -198,7 +77,7 @@ pub struct SoftContact {
 
 impl SoftContact {
     pub fn new(mouth: &Mouth) -> Self {
-        let bones: Vec<Bone> = (0..mouth.bones.len()).map(|i| Bone::of(mouth, i)).collect();
+        let bones = mouth.bones.clone();
         let max_contacts = bones.iter().map(Bone::max_features).sum();
         // The mouth's skin (5 % of the largest radius); any skin gives the same contacts.
         let skin_m = mouth.radius_m.iter().flatten().cloned().fold(0.0, f64::max) * 0.05;
@@ -298,41 +177,20 @@ impl SoftContact {
             }
             clear_reach = if fc.features.is_empty() { clear_reach.min(margin) } else { 0.0 };
             for f in &fc.features {
-                let (seg, c_l, n_l, depth) = match *f {
-                    Feature::EndEdge { pair, joint, edge } => {
-                        let seg = bone.pairs[pair as usize].0;
-                        let r = radius_m[seg];
-                        let e = &bone.edges[edge as usize];
-                        let w = local_m[joint as usize] - e.a;
-                        let along = w.dot(&e.t);
-                        if !(0.0..=e.len).contains(&along) {
-                            continue;
-                        }
-                        let d = w.dot(&e.n);
-                        if d >= r || d <= -r {
-                            continue;
-                        }
-                        (seg, e.a + e.t * along, e.n, r - d)
+                let (seg, touch) = match *f {
+                    Near::EndEdge { pair, joint, edge } => {
+                        let seg = bone.pairs[pair].0;
+                        let e = &bone.edges[edge];
+                        (seg, end_edge_touch(local_m[joint], e.a, e.t, e.n, e.len, radius_m[seg]))
                     }
-                    Feature::Corner { pair, corner } => {
-                        let seg = bone.pairs[pair as usize].0;
-                        let r = radius_m[seg];
-                        let cr = &bone.corners[corner as usize];
-                        let (a, b) = (local_m[seg], local_m[seg + 1]);
-                        let ab = b - a;
-                        let inv_len2 = 1.0 / ab.norm_squared();
-                        let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
-                        let w = a + ab * t - cr.v;
-                        let d2 = w.norm_squared();
-                        if d2 >= r * r || w.dot(&cr.t_in) < 0.0 || w.dot(&cr.t_out) > 0.0 {
-                            continue;
-                        }
-                        let d = d2.sqrt();
-                        if d <= 0.0 {
-                            continue;
-                        }
-                        (seg, cr.v, w / d, r - d)
+                    Near::Corner { pair, corner } => {
+                        let seg = bone.pairs[pair].0;
+                        let cr = &bone.corners[corner];
+                        (seg, corner_touch(local_m[seg], local_m[seg + 1], cr.v, cr.t_in, cr.t_out, radius_m[seg]))
                     }
+                };
+                let Some((c_l, n_l, depth)) = touch else {
+                    continue;
                 };
                 if !sums_ready {
                     sum_u[0] = 0.0;
@@ -361,8 +219,7 @@ impl SoftContact {
                 let fnorm = self.law.normal_force_n(depth, depth_rate);
                 let tw = perp(nw);
                 let vt = tw.dot(&v_rel);
-                let vs = self.law.friction_velocity_m_s;
-                let ft = -self.law.friction_coefficient * fnorm * vt / (vt * vt + vs * vs).sqrt();
+                let ft = self.law.friction_force_n(fnorm, vt);
                 let f = nw * fnorm + tw * ft;
                 let joints = k.joint_m[j0..j1].iter();
                 if RECORD {
@@ -453,54 +310,9 @@ impl SoftContact {
     /// Rebuild a bone's feature list from the joints in its frame (`local[j]`) and the radii
     /// now, as [`crate::mouth`]'s rebuild does.
     fn rebuild(&self, bone: &Bone, local: &[Vector2<f64>], radius_m: &[f64], fc: &mut FeatureCache) {
-        let skin = self.skin_m;
         fc.features.clear();
-        let mut reach = f64::INFINITY;
-        for (pi, &(seg, proximal)) in bone.pairs.iter().enumerate() {
-            let r = radius_m[seg];
-            let (a, b) = (local[seg], local[seg + 1]);
-            let (lo, hi) = (a.inf(&b), b.sup(&a));
-            let gap = box_gap(lo, hi, bone.bbox_min, bone.bbox_max) - r;
-            if gap >= skin {
-                reach = reach.min(gap);
-                continue;
-            }
-            let ends: &[(Vector2<f64>, usize)] = if proximal { &[(b, seg + 1), (a, seg)] } else { &[(b, seg + 1)] };
-            let near = |e: &Edge| box_gap(lo, hi, e.lo, e.hi) - r;
-            for &(p, joint) in ends {
-                for (i, e) in bone.edges.iter().enumerate() {
-                    let gap = near(e);
-                    let slack = if gap >= skin {
-                        gap
-                    } else {
-                        let w = p - e.a;
-                        let along = w.dot(&e.t);
-                        (-along).max(along - e.len).max(w.dot(&e.n).abs() - r)
-                    };
-                    if slack < skin || slack.is_nan() {
-                        fc.features.push(Feature::EndEdge { pair: pi as u16, joint: joint as u16, edge: i as u16 });
-                    } else {
-                        reach = reach.min(slack);
-                    }
-                }
-            }
-            let ab = b - a;
-            let inv_len2 = 1.0 / ab.norm_squared();
-            for (ci, cr) in bone.corners.iter().enumerate() {
-                let gap = near(&bone.edges[cr.edge]);
-                let slack = if gap >= skin {
-                    gap
-                } else {
-                    let t = ((cr.v - a).dot(&ab) * inv_len2).clamp(0.0, 1.0);
-                    (a + ab * t - cr.v).norm() - r
-                };
-                if slack < skin || slack.is_nan() {
-                    fc.features.push(Feature::Corner { pair: pi as u16, corner: ci as u16 });
-                } else {
-                    reach = reach.min(slack);
-                }
-            }
-        }
+        let features = &mut fc.features;
+        let reach = bone.scan(local, |seg| radius_m[seg], self.skin_m, |near| features.push(near));
         let finite = local.iter().all(|p| p.x.is_finite() && p.y.is_finite())
             && bone.pairs.iter().all(|&(seg, _)| radius_m[seg].is_finite());
         fc.reach_m = if finite { reach - 1e-12 } else { f64::NEG_INFINITY };
