@@ -7,13 +7,20 @@ on the same objective and bounds at ``--scipy-factor`` (default 4) times the fit
 budget (no polish, tolerances off so it spends its budget). Prints one row per trial and the
 totals; ``--json FILE`` keeps them. docs/fitting.md quotes its output.
 
+``--write-scipy-reference FILE`` also stores scipy's result per trial (score, x, rollouts, the
+scipy version, the plant's digest): the reference tests/test_fit.py compares the default fit
+with on the trials where it does not run scipy live. ``--scipy-reference FILE`` reads scipy's
+results from such a file instead of running it (refused unless its budget is the one asked for).
+
     python benchmarks/fit_restarts.py [--family mallett-2001] [--trials L-1_t1,...] [--no-scipy] [--json FILE]
         [--seeds 0,1,2] [--population N --generations N --restarts N --polish N]  (default: the fit's defaults)
+        [--write-scipy-reference FILE | --scipy-reference FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import platform
@@ -34,7 +41,18 @@ def scipy_fit(tr, budget: int, seed: int) -> dict:
     t0 = time.perf_counter()
     res = differential_evolution(lambda x: -score(x), list(zip(lo, hi)), popsize=popsize, maxiter=maxiter, seed=seed,
                                  polish=False, tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7)
-    return {"score": float(-res.fun), "evaluations": int(res.nfev), "elapsed_s": time.perf_counter() - t0}
+    return {"score": float(-res.fun), "evaluations": int(res.nfev), "elapsed_s": time.perf_counter() - t0,
+            "x": [float(v) for v in res.x]}
+
+
+#: The command that regenerates the stored scipy reference (tests/test_fit.py).
+REFERENCE_COMMAND = "python benchmarks/fit_restarts.py --write-scipy-reference benchmarks/fit_scipy_reference.json"
+
+
+def plant_digest(tr) -> str:
+    """sha256 of the plant a trial is fitted with (its parameters as sorted JSON)."""
+    d = fit.plant_for_trial(tr).to_dict()
+    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def main() -> None:
@@ -49,7 +67,13 @@ def main() -> None:
     ap.add_argument("--scipy-factor", type=float, default=4.0)
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--write-scipy-reference", default=None, metavar="FILE")
+    ap.add_argument("--scipy-reference", default=None, metavar="FILE")
     a = ap.parse_args()
+    stored = None
+    if a.scipy_reference:
+        with open(a.scipy_reference, encoding="utf-8") as fh:
+            stored = json.load(fh)
     trials = frogtongue.load_trials() if a.family is None else frogtongue.load_trials(family=a.family)
     if a.trials:
         keep = a.trials.split(",")
@@ -72,7 +96,17 @@ def main() -> None:
                 f"{c['r2_tongue_x']:8.3f} {c['r2_tongue_y']:8.3f} {c['excursion_ratio']:9.3f} {'yes' if c['found'] else 'NO':>5} "
                 f"{r.elapsed_s:6.1f}")
         if not a.no_scipy:
-            s = scipy_fit(tr, int(a.scipy_factor * r.evaluations), seed)
+            budget = int(a.scipy_factor * r.evaluations)
+            if stored is not None:
+                ref = stored["trials"].get(tr.id)
+                if ref is None or stored["budget"] != budget or seed != stored["seed"]:
+                    raise SystemExit(f"{a.scipy_reference}: no result for {tr.id} at budget {budget}, seed {seed} "
+                                     f"(it has budget {stored['budget']}, seed {stored['seed']}); regenerate: "
+                                     f"{REFERENCE_COMMAND}")
+                s = dict(ref, elapsed_s=float("nan"))
+            else:
+                s = scipy_fit(tr, budget, seed)
+                s["plant_digest"] = plant_digest(tr)
             row["scipy"] = s
             line += f" {s['score']:7.4f} {s['evaluations']:8d} {s['elapsed_s']:7.1f} {'yes' if r.score >= s['score'] else 'NO':>8}"
         print(line, flush=True)
@@ -85,6 +119,20 @@ def main() -> None:
     if a.json:
         with open(a.json, "w", encoding="utf-8") as fh:
             json.dump(rows, fh, indent=2)
+            fh.write("\n")
+    if a.write_scipy_reference and not a.no_scipy:
+        import scipy
+
+        budgets = {int(a.scipy_factor * r["evaluations"]) for r in rows}
+        if len(budgets) != 1 or len(seeds) != 1:
+            raise SystemExit("--write-scipy-reference needs one seed and one fit budget")
+        ref = {"command": REFERENCE_COMMAND, "scipy": scipy.__version__, "budget": budgets.pop(), "seed": seeds[0],
+               "settings": "differential_evolution(popsize=8, maxiter=ceil(budget / 48) - 1, polish=False, tol=0, "
+                           "atol=0, mutation=(0.5, 1.0), recombination=0.7) on fit.objective, paper bounds",
+               "trials": {r["trial"]: {k: r["scipy"][k] for k in ("score", "x", "evaluations", "plant_digest")}
+                          for r in rows}}
+        with open(a.write_scipy_reference, "w", encoding="utf-8") as fh:
+            json.dump(ref, fh, indent=1)
             fh.write("\n")
 
 

@@ -124,6 +124,16 @@ def test_fit_cli_on_a_malformed_trial_reports_the_loader_error(trial, tmp_path, 
     assert "kinematics.csv" in err
 
 
+def test_bad_polish_settings_are_rejected_naming_the_field(trial):
+    kw = dict(population=6, generations=1, restarts=2, progress=False)
+    with pytest.raises(ft.InputError, match="polish_strategy"):
+        fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), polish_strategy="jade", **kw)
+    with pytest.raises(ft.InputError, match="polish_first_stage"):
+        fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), polish_evaluations=20, polish_first_stage=12, **kw)
+    with pytest.raises(ft.InputError, match="polish_runs"):
+        fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), polish_runs=0, **kw)
+
+
 def test_bad_bounds_are_rejected(trial):
     with pytest.raises(ft.InputError):
         fit.fit_trial(trial, ft.Plant.preset("mallett-2001"), bounds="loose", progress=False)
@@ -146,8 +156,12 @@ def test_fit_json_records_every_restart_and_the_best_wins(trial, tmp_path, capsy
     scores = [r["score"] for r in d["restarts"]]
     assert [r["restart"] for r in d["restarts"]] == [0, 1, 2]
     assert len({r["seed"] for r in d["restarts"]}) == 3 and d["restarts"][0]["seed"] == 0
-    assert d["restarts"][d["best_restart"]]["score"] == max(scores)
-    assert d["score"] >= max(scores), "the polish starts from the best restart and never loses"
+    # The polish's first stage ran on each of the three runs; the one that scored highest after it won.
+    staged = [r["first_stage_score"] for r in d["restarts"]]
+    assert all(v is not None and v >= r for v, r in zip(staged, scores)), staged
+    assert d["restarts"][d["best_restart"]]["first_stage_score"] == max(staged)
+    assert d["score"] >= max(staged) >= max(scores), "the polish never loses"
+    assert d["settings"]["polish_runs"] == 3 and d["settings"]["polish_strategy"] == "currenttopbest1bin"
     assert d["evaluations"] <= 3 * 6 * 3 + 12
     assert d["settings"]["restarts"] == 3 and d["settings"]["plant_source"] == "--preset mallett-2001"
 
@@ -209,17 +223,23 @@ def test_scaling_refuses_a_bad_body_mass():
         ft.Plant.preset().scaled_to_body_mass(-1.0, dynamic=True)
 
 
-# The flip on the shipped trials at the default settings. CI fits the hardest trial (L-3_t3: the
-# largest frog, where the old single 24 x 20 run missed the flip in every seed); all nine run with
-# FROGTONGUE_FIT_ALL_TRIALS=1 (about 10 s each) and in benchmarks/fit_restarts.py (docs/fitting.md).
-_ALL = __import__("os").environ.get("FROGTONGUE_FIT_ALL_TRIALS") == "1"
-_FLIP_TRIALS = [f"L-{i}_t{j}" for i in (1, 2, 3) for j in (1, 2, 3)] if _ALL else ["L-3_t3"]
+# The default fit on every shipped trial (about 17 s of CPU each): the flip found, and a score at
+# least scipy's differential_evolution's at 4x its rollouts. Each trial is fitted once and shared
+# by both tests.
+_TRIALS = [f"L-{i}_t{j}" for i in (1, 2, 3) for j in (1, 2, 3)]
+_DEFAULT_FITS: dict = {}
 
 
-@pytest.mark.parametrize("trial_id", _FLIP_TRIALS)
-def test_default_fit_finds_the_tongue_flip_on_shipped_trials(trial_id):
+def _default_fit(trial_id):
     tr = {t.id: t for t in ft.load_trials()}[trial_id]
-    res = fit.fit_trial(tr, progress=False)
+    if trial_id not in _DEFAULT_FITS:
+        _DEFAULT_FITS[trial_id] = fit.fit_trial(tr, progress=False)
+    return tr, _DEFAULT_FITS[trial_id]
+
+
+@pytest.mark.parametrize("trial_id", _TRIALS)
+def test_default_fit_finds_the_tongue_flip_on_shipped_trials(trial_id):
+    tr, res = _default_fit(trial_id)
     check = fit.flip_check(res, tr)
     assert check["found"], check
     assert len(res.restarts) == fit.DEFAULT_RESTARTS
@@ -238,31 +258,53 @@ def test_flip_check_rejects_a_strike_whose_tongue_stays_in():
 
 # The default fit against scipy's differential_evolution at 4x its rollouts, on the same
 # objective and bounds (benchmarks/fit_restarts.py's settings: population 48, dithered mutation
-# 0.5-1, recombination 0.7, no polish, tolerances off). About 15 s of CPU for the fit and 80 s for
-# scipy per trial; CI runs one trial, FROGTONGUE_FIT_ALL_TRIALS=1 all nine (docs/fitting.md).
-# Issue 12 item 1 asks for every shipped trial; the default meets it on 2 of the 9 (L-2_t2 by
-# 0.0002, L-3_t2 by less), so the all-trials run fails on 7. CI's trial is one of the two: a
-# guard against a regression of the fit (the previous default failed it by 0.015), not proof of
-# the requirement.
-_SCIPY_TRIALS = _FLIP_TRIALS if _ALL else ["L-2_t2"]
+# 0.5-1, recombination 0.7, no polish, tolerances off), on all nine shipped trials. Scipy itself
+# (about 70 s of CPU per trial at 18,144 rollouts) runs live on one trial, L-2_t2; the other
+# eight compare with its stored results, benchmarks/fit_scipy_reference.json (made by the command
+# it names, with the scipy version and each trial's plant digest). A stale reference fails: its
+# budget must be 4x the default fit's rollouts, each trial's plant digest the current one, and
+# the objective at scipy's stored x must still give its stored score exactly (any change of the
+# plant, the trial data, the EMG processing or the objective changes it); the live trial checks
+# that scipy still reproduces the stored result when its version is the stored one.
+_SCIPY_LIVE = "L-2_t2"
 
 
-def _scipy_fit():
+def _bench(name):
+    import importlib
     import pathlib
     import sys
 
     bench = str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks")
     if bench not in sys.path:
         sys.path.insert(0, bench)
-    from fit_restarts import scipy_fit
-
-    return scipy_fit
+    return importlib.import_module(name)
 
 
-@pytest.mark.parametrize("trial_id", _SCIPY_TRIALS)
+def _scipy_reference():
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "fit_scipy_reference.json"
+    return json.loads(path.read_text())
+
+
+@pytest.mark.parametrize("trial_id", _TRIALS)
 def test_default_fit_scores_at_least_scipy_de_at_four_times_its_rollouts(trial_id):
-    tr = {t.id: t for t in ft.load_trials()}[trial_id]
-    res = fit.fit_trial(tr, progress=False)
-    ref = _scipy_fit()(tr, 4 * res.evaluations, 0)
+    bench = _bench("fit_restarts")
+    tr, res = _default_fit(trial_id)
+    stored = _scipy_reference()
+    regen = f"stale: regenerate with {stored['command']}"
+    assert stored["budget"] == 4 * res.evaluations and stored["seed"] == 0, regen
+    ref = stored["trials"][trial_id]
+    assert ref["plant_digest"] == bench.plant_digest(tr), regen
+    score, _lo, _hi = fit.objective(tr)
+    assert score(ref["x"]) == ref["score"], regen
     assert ref["evaluations"] >= 4 * res.evaluations
-    assert res.score >= ref["score"], (res.score, ref)
+    if trial_id == _SCIPY_LIVE:
+        import scipy
+
+        live = bench.scipy_fit(tr, 4 * res.evaluations, 0)
+        assert live["evaluations"] >= 4 * res.evaluations
+        if scipy.__version__ == stored["scipy"]:
+            assert live["score"] == ref["score"] and live["x"] == ref["x"], regen
+        assert res.score >= live["score"], (res.score, live)
+    assert res.score >= ref["score"], (res.score, ref["score"])

@@ -135,6 +135,9 @@ def fit_open_loop(
     mutation_max: Optional[float] = None,
     strategy: str = "rand1bin",
     polish_members: int = 8,
+    polish_strategy: Optional[str] = None,
+    polish_runs: int = 1,
+    polish_first_stage: int = 0,
 ) -> dict[str, object]: ...
 def evaluate_open_loop(
     plant: NativePlant,

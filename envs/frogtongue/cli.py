@@ -540,7 +540,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--restarts", type=int, default=fit_defaults.DEFAULT_RESTARTS,
                    help=f"independent seeded DE runs, best kept (default {fit_defaults.DEFAULT_RESTARTS})")
     s.add_argument("--polish", type=int, default=fit_defaults.DEFAULT_POLISH_EVALUATIONS,
-                   help="rollouts of the polish: the best run's best 8 members continued as a small DE (default "
+                   help="rollouts of the polish: 8 members from each of the best 3 runs continued as a small "
+                        "JADE DE for a fifth of it each, then the one that scored highest for the rest (default "
                         f"{fit_defaults.DEFAULT_POLISH_EVALUATIONS}; 0: none)")
     s.add_argument("--seed", type=int, default=0, help="optimizer seed (default 0)")
     s.add_argument("--dt", type=float, default=1e-4, help="RK4 physics step, s (default 1e-4)")

@@ -78,8 +78,10 @@ def trial_family(trial: Trial) -> str:
 
 #: The default budget and settings of :func:`fit_trial` and ``frogtongue fit``: 3 restarts of a
 #: 32 × 15 best/1/bin differential evolution (F dithered in 0.5-1 per generation, CR 0.7, as
-#: scipy's), then the polish: the best run's best 8 members continue as a DE of their own for
-#: 3,000 rollouts (4,536 rollouts in all; docs/fitting.md gives its run time and what it finds).
+#: scipy's), then the polish, 3,000 rollouts of JADE's current-to-pbest/1/bin on 8 members taken
+#: from a run's best, by successive halving: each of the 3 runs gets a first stage of 600
+#: rollouts (a fifth of the polish), the one that scores highest after it the remaining 1,200
+#: (4,536 rollouts in all; docs/fitting.md gives its run time and what it finds).
 DEFAULT_RESTARTS = 3
 DEFAULT_POPULATION = 32
 DEFAULT_GENERATIONS = 15
@@ -88,6 +90,11 @@ DEFAULT_POLISH_MEMBERS = 8
 DEFAULT_STRATEGY = "best1bin"
 DEFAULT_MUTATION = (0.5, 1.0)
 DEFAULT_CROSSOVER = 0.7
+DEFAULT_POLISH_STRATEGY: Optional[str] = "currenttopbest1bin"
+DEFAULT_POLISH_RUNS = 3
+#: Each polished run's first stage, as a fraction of ``polish_evaluations`` (when
+#: ``polish_first_stage`` is not given).
+DEFAULT_POLISH_FIRST_STAGE_FRACTION = 0.2
 
 #: How each family's individuals are scaled from its base preset (``frogtongue::params``): the
 #: mouth plant with dynamic similarity (timing ∝ length), the 2001 model isometrically.
@@ -289,19 +296,30 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
               restarts: int = DEFAULT_RESTARTS, polish_evaluations: int = DEFAULT_POLISH_EVALUATIONS,
               seed: int = 0, mutation: Union[float, Sequence[float]] = DEFAULT_MUTATION,
               crossover: float = DEFAULT_CROSSOVER, strategy: str = DEFAULT_STRATEGY,
-              polish_members: int = DEFAULT_POLISH_MEMBERS, dt_s: float = 1e-4, closing_duration_s: Optional[float] = None,
+              polish_members: int = DEFAULT_POLISH_MEMBERS, polish_strategy: Optional[str] = DEFAULT_POLISH_STRATEGY,
+              polish_runs: int = DEFAULT_POLISH_RUNS, polish_first_stage: Optional[int] = None,
+              dt_s: float = 1e-4, closing_duration_s: Optional[float] = None,
               weights: Optional[Mapping[str, float]] = None, rmse_weight: float = 0.1, lowpass_hz: float = 5.0,
               progress: bool = True) -> FitResult:
     """Fit T_o, t_o, T_c, t_c and the EMG scale factors to ``trial`` (deterministic for a seed).
 
     ``restarts`` independent DE runs (restart 0 seeded ``seed``, so ``restarts=1,
     polish_evaluations=0`` is one plain run); the best by the objective is polished (its best
-    ``polish_members`` members continue as a small DE for up to ``polish_evaluations`` rollouts)
-    and returned; every run's score is in ``.restarts``. ``strategy`` is ``"best1bin"`` or
-    ``"rand1bin"``; ``mutation`` a fixed F or a ``(low, high)`` range drawn per generation. The plant defaults to :func:`plant_for_trial` (scaled to the trial's body mass)."""
+    ``polish_members`` members continue as a small DE (``polish_strategy``, default the runs'
+    ``strategy``) for up to ``polish_evaluations`` rollouts) and returned; every run's score is in
+    ``.restarts``. With ``polish_runs`` > 1 the polish is a successive halving: each of the best
+    ``polish_runs`` runs is polished for ``polish_first_stage`` rollouts (default
+    :data:`DEFAULT_POLISH_FIRST_STAGE_FRACTION` of ``polish_evaluations``), the one that scores
+    highest after it for the rest, and ``best_restart`` is that run (each polished run's
+    ``first_stage_score`` is in ``.restarts``). ``strategy`` is ``"best1bin"``,
+    ``"rand1bin"`` or ``"currenttopbest1bin"`` (JADE, ``frogtongue::fit::DeStrategy``); ``mutation`` a fixed F or a ``(low, high)`` range drawn per generation. The plant defaults to :func:`plant_for_trial` (scaled to the trial's body mass)."""
     restarts = _checks.integer("restarts", restarts, minimum=1)
     polish_evaluations = _checks.integer("polish_evaluations", polish_evaluations, minimum=0)
     polish_members = _checks.integer("polish_members", polish_members, minimum=4)
+    polish_runs = _checks.integer("polish_runs", polish_runs, minimum=1)
+    if polish_first_stage is None:
+        polish_first_stage = int(polish_evaluations * DEFAULT_POLISH_FIRST_STAGE_FRACTION) if polish_runs > 1 else 0
+    polish_first_stage = _checks.integer("polish_first_stage", polish_first_stage, minimum=0)
     if isinstance(mutation, (int, float)):
         f_lo = f_hi = float(mutation)
     else:
@@ -320,21 +338,27 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
     out = _native.fit_open_loop(plant._native, t, series, starts, rates, values, lo, hi, int(population),
                                 int(generations), int(seed), f_lo, float(crossover), float(dt_s),
                                 closing_duration_s, float(rmse_weight), w, _Progress(f"fit {trial.id}", progress),
-                                restarts, polish_evaluations, f_hi, strategy, polish_members)
+                                restarts, polish_evaluations, f_hi, strategy, polish_members, polish_strategy,
+                                polish_runs, polish_first_stage)
     elapsed = time.perf_counter() - t0
     settings = {"plant": plant.name, "plant_source": why or "given", "bounds": {k: list(v) for k, v in b.items()},
                 "population": population, "generations": generations, "restarts": restarts,
                 "polish_evaluations": polish_evaluations, "best_restart_score": out["best_restart_score"], "seed": seed,
                 "mutation": f_lo if f_lo == f_hi else [f_lo, f_hi], "crossover": crossover, "strategy": strategy,
-                "polish_members": polish_members,
+                "polish_members": polish_members, "polish_strategy": polish_strategy or strategy,
+                "polish_runs": polish_runs, "polish_first_stage": polish_first_stage,
                 "dt_s": dt_s, "closing_duration_s": closing_duration_s, "weights": dict(zip(SERIES, w)),
                 "rmse_weight": rmse_weight, "lowpass_hz": lowpass_hz,
                 "optimizer": f"differential evolution {strategy} (F {f_lo:g}" + (f"-{f_hi:g} dithered" if f_hi > f_lo else "")
-                             + f", CR {crossover:g}), independent seeded restarts, best by score, then its best "
-                             f"{polish_members} members continued as a small population (the polish)"}
+                             + f", CR {crossover:g}), independent seeded restarts, then the polish: "
+                             f"{polish_members} members from a run's best continued as a small {polish_strategy or strategy} "
+                             "population" + (f", first {polish_first_stage} rollouts for each of the best {polish_runs} runs, "
+                                             "then the rest for the one that scored highest" if polish_runs > 1 else
+                                             " for the best run")}
     runs = [{"restart": int(r["restart"]), "seed": int(r["seed"]), "score": r["score"],
              "r2": dict(zip(SERIES, r["r2"])), "rmse": dict(zip(SERIES, r["rmse"])),
-             "evaluations": int(r["evaluations"]), "x": list(r["x"])} for r in out["restarts"]]
+             "evaluations": int(r["evaluations"]), "x": list(r["x"]),
+             "first_stage_score": r["first_stage_score"]} for r in out["restarts"]]
     return FitResult(trial_id=trial.id, x=list(out["x"]), muscles=muscles, score=out["score"],
                      r2=dict(zip(SERIES, out["r2"])), rmse=dict(zip(SERIES, out["rmse"])), history=list(out["history"]),
                      evaluations=int(out["evaluations"]), elapsed_s=elapsed, settings=settings, restarts=runs,

@@ -130,7 +130,7 @@ fn evaluate_open_loop<'py>(
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (plant, time_s, series, exc_start_s, exc_rate_hz, exc_values, lower, upper, population, generations,
                     seed, mutation, crossover, dt_s, closing_duration_s, rmse_weight, weights, progress=None, restarts=1,
-                    polish_evaluations=0, mutation_max=None, strategy="rand1bin", polish_members=8))]
+                    polish_evaluations=0, mutation_max=None, strategy="rand1bin", polish_members=8, polish_strategy=None, polish_runs=1, polish_first_stage=0))]
 fn fit_open_loop<'py>(
     py: Python<'py>,
     plant: PyRef<'py, NativePlant>,
@@ -156,6 +156,9 @@ fn fit_open_loop<'py>(
     mutation_max: Option<f64>,
     strategy: &str,
     polish_members: usize,
+    polish_strategy: Option<&str>,
+    polish_runs: usize,
+    polish_first_stage: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = guarded(py, || {
         problem(
@@ -171,18 +174,23 @@ fn fit_open_loop<'py>(
             weights,
         )
     })?;
-    let strategy = guarded(py, || match strategy {
-        "rand1bin" => Ok(DeStrategy::Rand1Bin),
-        "best1bin" => Ok(DeStrategy::Best1Bin),
-        other => Err(InputError::new("strategy", format!("'rand1bin' or 'best1bin', got {other:?}")).into()),
-    })?;
+    let strategy = guarded(py, || parse_strategy("strategy", strategy))?;
+    let polish_strategy = match polish_strategy {
+        Some(name) => Some(guarded(py, || parse_strategy("polish_strategy", name))?),
+        None => None,
+    };
     let mutation_max = mutation_max.unwrap_or(mutation);
     let opts = DeOptions { population, generations, seed, mutation, crossover, mutation_max, strategy };
-    let polish_opts = PolishOptions { evaluations: polish_evaluations, members: polish_members };
+    let polish_opts = PolishOptions {
+        evaluations: polish_evaluations,
+        members: polish_members,
+        strategy: polish_strategy,
+        runs: polish_runs,
+        first_stage: polish_first_stage,
+    };
     let mut callback_error: Option<PyErr> = None;
     // Progress calls count generations over all restarts and the polish: 0 ..= total.
-    let polish_generations = if polish_evaluations > 0 { polish_evaluations / polish_members.max(1) + 1 } else { 0 };
-    let total = restarts.max(1) * (generations + 1) + polish_generations - 1;
+    let total = (restarts.max(1) * (generations + 1) + polish_opts.progress_steps(restarts.max(1))).saturating_sub(1);
     let outcome = detached(py, "fit_open_loop", || {
         let mut report = |generation: usize, best: f64| -> bool {
             let Some(cb) = &progress else { return true };
@@ -214,10 +222,22 @@ fn fit_open_loop<'py>(
         e.set_item("seed", restart_seed(seed, r))?;
         e.set_item("x", run.best_x.clone())?;
         e.set_item("evaluations", run.evaluations)?;
+        e.set_item("first_stage_score", outcome.first_stage_scores.get(r).copied().flatten())?;
         runs.append(e)?;
     }
     d.set_item("restarts", runs)?;
     Ok(d)
+}
+
+fn parse_strategy(field: &str, name: &str) -> Result<DeStrategy, Error> {
+    match name {
+        "rand1bin" => Ok(DeStrategy::Rand1Bin),
+        "best1bin" => Ok(DeStrategy::Best1Bin),
+        "currenttopbest1bin" => Ok(DeStrategy::CurrentToPBest1Bin),
+        other => {
+            Err(InputError::new(field, format!("'rand1bin', 'best1bin' or 'currenttopbest1bin', got {other:?}")).into())
+        }
+    }
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

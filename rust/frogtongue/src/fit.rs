@@ -189,7 +189,22 @@ pub enum DeStrategy {
     /// best/1/bin: the population's best plus one random difference (greedier; what
     /// `scipy.optimize.differential_evolution` does by default).
     Best1Bin,
+    /// JADE's current-to-pbest/1/bin with an archive (Zhang & Sanderson 2009, IEEE Trans. Evol.
+    /// Comput. 13(5)): member i's trial is `x_i + F_i (x_pbest − x_i) + F_i (x_r1 − x̃_r2)`, with
+    /// x_pbest a random one of the best [`JADE_P`] fraction, x_r1 a random member and x̃_r2 a
+    /// random member or archived (replaced) parent. Each member draws its own F_i (Cauchy around
+    /// μ_F, scale 0.1, redrawn until > 0, capped at 1) and CR_i (normal around μ_CR, sd 0.1,
+    /// clipped to 0–1); after each generation μ_F moves a tenth of the way to the Lehmer mean of
+    /// the successful F_i and μ_CR to the mean of the successful CR_i. `mutation` and
+    /// `crossover` are μ_F's and μ_CR's starting values; `mutation_max` is not used.
+    CurrentToPBest1Bin,
 }
+
+/// The fraction of the population [`DeStrategy::CurrentToPBest1Bin`]'s x_pbest is drawn from
+/// (at least two members).
+pub const JADE_P: f64 = 0.25;
+/// How far μ_F and μ_CR move toward each generation's successful values (JADE's c).
+pub const JADE_C: f64 = 0.1;
 
 /// Differential-evolution settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -368,66 +383,47 @@ pub fn de_maximize_from<E: Clone>(
     };
     let np = pop.len();
     let mut scores: Vec<f64> = evals.iter().map(score).collect();
-    let best_of = |s: &[f64]| (0..s.len()).fold(0, |b, i| if s[i] > s[b] { i } else { b });
     let mut history = vec![scores[best_of(&scores)]];
+    let mut archive: Vec<Vec<f64>> = Vec::new();
+    let mut jade_mu = (opts.mutation, opts.crossover);
     for generation in 1..=opts.generations {
         if !progress(generation - 1, history[history.len() - 1]) {
             break;
         }
-        let f = if opts.mutation_max > opts.mutation {
-            opts.mutation + rng.random::<f64>() * (opts.mutation_max - opts.mutation)
+        let (trials, jade_f, jade_cr) = if opts.strategy == DeStrategy::CurrentToPBest1Bin {
+            jade_trials(&mut rng, &pop, &scores, &archive, jade_mu, lower, upper)
         } else {
-            opts.mutation
+            (classic_trials(&mut rng, &pop, &scores, lower, upper, opts), vec![], vec![])
         };
-        let best = best_of(&scores);
-        // Draw every trial vector first (sequential RNG), then evaluate them together.
-        let trials: Vec<Vec<f64>> = (0..np)
-            .map(|i| {
-                let pick = |rng: &mut ChaCha8Rng, not: &[usize]| loop {
-                    let k = rng.random_range(0..np);
-                    if !not.contains(&k) {
-                        break k;
-                    }
-                };
-                let (a, b, c) = match opts.strategy {
-                    DeStrategy::Rand1Bin => {
-                        let a = pick(&mut rng, &[i]);
-                        let b = pick(&mut rng, &[i, a]);
-                        (a, b, pick(&mut rng, &[i, a, b]))
-                    }
-                    DeStrategy::Best1Bin => {
-                        let b = pick(&mut rng, &[i, best]);
-                        (best, b, pick(&mut rng, &[i, best, b]))
-                    }
-                };
-                let forced = rng.random_range(0..d);
-                (0..d)
-                    .map(|j| {
-                        if j == forced || rng.random::<f64>() < opts.crossover {
-                            let v = pop[a][j] + f * (pop[b][j] - pop[c][j]);
-                            // Bounce back inside the bounds, between the base and the violated bound.
-                            if v < lower[j] {
-                                lower[j] + rng.random::<f64>() * (pop[a][j] - lower[j])
-                            } else if v > upper[j] {
-                                upper[j] - rng.random::<f64>() * (upper[j] - pop[a][j])
-                            } else {
-                                v
-                            }
-                        } else {
-                            pop[i][j]
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
         let trial_evals: Vec<E> = evaluate_all(&trials);
         n_evals += np;
+        let (mut ok_f, mut ok_cr) = (vec![], vec![]);
         for (i, (x, e)) in trials.into_iter().zip(trial_evals).enumerate() {
             let s = score(&e);
             if s >= scores[i] {
-                pop[i] = x;
+                if !jade_f.is_empty() {
+                    if s > scores[i] {
+                        ok_f.push(jade_f[i]);
+                        ok_cr.push(jade_cr[i]);
+                    }
+                    archive.push(std::mem::replace(&mut pop[i], x));
+                } else {
+                    pop[i] = x;
+                }
                 evals[i] = e;
                 scores[i] = s;
+            }
+        }
+        if opts.strategy == DeStrategy::CurrentToPBest1Bin {
+            // The archive keeps at most np parents: random ones leave (drawn on this thread).
+            while archive.len() > np {
+                let k = rng.random_range(0..archive.len());
+                archive.swap_remove(k);
+            }
+            if !ok_f.is_empty() {
+                let lehmer = ok_f.iter().map(|f| f * f).sum::<f64>() / ok_f.iter().sum::<f64>();
+                let mean_cr = ok_cr.iter().sum::<f64>() / ok_cr.len() as f64;
+                jade_mu = ((1.0 - JADE_C) * jade_mu.0 + JADE_C * lehmer, (1.0 - JADE_C) * jade_mu.1 + JADE_C * mean_cr);
             }
         }
         history.push(scores[best_of(&scores)]);
@@ -442,6 +438,134 @@ pub fn de_maximize_from<E: Clone>(
         population: pop,
         population_evals: evals,
     })
+}
+
+/// The first of the highest scores.
+fn best_of(s: &[f64]) -> usize {
+    (0..s.len()).fold(0, |b, i| if s[i] > s[b] { i } else { b })
+}
+
+/// A random member index not in `not`.
+fn pick(rng: &mut ChaCha8Rng, n: usize, not: &[usize]) -> usize {
+    loop {
+        let k = rng.random_range(0..n);
+        if !not.contains(&k) {
+            break k;
+        }
+    }
+}
+
+/// Bounce a mutant's coordinate `v` back inside `[lo, hi]`, between the base `base` and the violated bound.
+fn bounce(rng: &mut ChaCha8Rng, v: f64, base: f64, lo: f64, hi: f64) -> f64 {
+    if v < lo {
+        lo + rng.random::<f64>() * (base - lo)
+    } else if v > hi {
+        hi - rng.random::<f64>() * (hi - base)
+    } else {
+        v
+    }
+}
+
+/// One generation's trial vectors of rand/1/bin or best/1/bin (F dithered per generation).
+fn classic_trials(
+    rng: &mut ChaCha8Rng,
+    pop: &[Vec<f64>],
+    scores: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+) -> Vec<Vec<f64>> {
+    let (np, d) = (pop.len(), lower.len());
+    let f = if opts.mutation_max > opts.mutation {
+        opts.mutation + rng.random::<f64>() * (opts.mutation_max - opts.mutation)
+    } else {
+        opts.mutation
+    };
+    let best = best_of(scores);
+    (0..np)
+        .map(|i| {
+            let (a, b, c) = match opts.strategy {
+                DeStrategy::Best1Bin => {
+                    let b = pick(rng, np, &[i, best]);
+                    (best, b, pick(rng, np, &[i, best, b]))
+                }
+                _ => {
+                    let a = pick(rng, np, &[i]);
+                    let b = pick(rng, np, &[i, a]);
+                    (a, b, pick(rng, np, &[i, a, b]))
+                }
+            };
+            let forced = rng.random_range(0..d);
+            (0..d)
+                .map(|j| {
+                    if j == forced || rng.random::<f64>() < opts.crossover {
+                        let v = pop[a][j] + f * (pop[b][j] - pop[c][j]);
+                        bounce(rng, v, pop[a][j], lower[j], upper[j])
+                    } else {
+                        pop[i][j]
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// One generation's trial vectors of [`DeStrategy::CurrentToPBest1Bin`] at means `mu` = (μ_F,
+/// μ_CR), with each member's F_i and CR_i.
+fn jade_trials(
+    rng: &mut ChaCha8Rng,
+    pop: &[Vec<f64>],
+    scores: &[f64],
+    archive: &[Vec<f64>],
+    mu: (f64, f64),
+    lower: &[f64],
+    upper: &[f64],
+) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+    let (np, d) = (pop.len(), lower.len());
+    let mut order: Vec<usize> = (0..np).collect();
+    // Best first; ties keep member order.
+    order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]));
+    let top = ((JADE_P * np as f64).ceil() as usize).clamp(2, np);
+    let (mut fs, mut crs) = (Vec::with_capacity(np), Vec::with_capacity(np));
+    let trials = (0..np)
+        .map(|i| {
+            let f = loop {
+                let u: f64 = rng.random();
+                let f = mu.0 + 0.1 * (std::f64::consts::PI * (u - 0.5)).tan();
+                if f > 0.0 {
+                    break f.min(1.0);
+                }
+            };
+            // Box-Muller: one normal deviate from two uniforms (1 − u avoids ln 0).
+            let (u1, u2): (f64, f64) = (rng.random(), rng.random());
+            let z = (-2.0 * (1.0 - u1).ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+            let cr = (mu.1 + 0.1 * z).clamp(0.0, 1.0);
+            let pbest = order[rng.random_range(0..top)];
+            let r1 = pick(rng, np, &[i]);
+            let r2 = loop {
+                let k = rng.random_range(0..np + archive.len());
+                if k != i && k != r1 {
+                    break k;
+                }
+            };
+            let x2 = if r2 < np { &pop[r2] } else { &archive[r2 - np] };
+            let forced = rng.random_range(0..d);
+            let x: Vec<f64> = (0..d)
+                .map(|j| {
+                    if j == forced || rng.random::<f64>() < cr {
+                        let v = pop[i][j] + f * (pop[pbest][j] - pop[i][j]) + f * (pop[r1][j] - x2[j]);
+                        bounce(rng, v, pop[i][j], lower[j], upper[j])
+                    } else {
+                        pop[i][j]
+                    }
+                })
+                .collect();
+            fs.push(f);
+            crs.push(cr);
+            x
+        })
+        .collect();
+    (trials, fs, crs)
 }
 
 /// Maximize `problem.evaluate` within `[lower, upper]` by differential evolution. `progress`
@@ -482,11 +606,18 @@ pub fn restart_seed(seed: u64, r: usize) -> u64 {
 pub struct RestartOutcome {
     /// One outcome per restart, in order (restart r seeded [`restart_seed`]`(seed, r)`).
     pub runs: Vec<FitOutcome>,
-    /// The run with the highest score (the first of equals).
+    /// The run the result comes from: the highest-scoring run (the first of equals) or, with a
+    /// polish of several runs ([`PolishOptions::runs`]), the one whose first polish stage scored
+    /// highest.
     pub best: usize,
+    /// Per run, its score after the first polish stage (`None`: not polished in it). Empty
+    /// without a polish of several runs.
+    pub first_stage_scores: Vec<Option<f64>>,
     /// The best run after [`polish`] (its history continues with the polish's iterations,
     /// its evaluations include them); the best run itself when there was no polish.
     pub polished: FitOutcome,
+    /// Rollouts of all the polish stages together.
+    pub polish_evaluations: usize,
 }
 
 impl RestartOutcome {
@@ -494,8 +625,7 @@ impl RestartOutcome {
         &self.polished
     }
     pub fn evaluations(&self) -> usize {
-        self.runs.iter().map(|r| r.evaluations).sum::<usize>() + self.polished.evaluations
-            - self.runs[self.best].evaluations
+        self.runs.iter().map(|r| r.evaluations).sum::<usize>() + self.polish_evaluations
     }
 }
 
@@ -508,11 +638,36 @@ pub struct PolishOptions {
     pub evaluations: usize,
     /// Members kept from the best run (at least 4; fewer if the run had fewer).
     pub members: usize,
+    /// The polish's DE strategy; `None`: the runs' own.
+    pub strategy: Option<DeStrategy>,
+    /// How many of the best runs are polished (successive halving: with more than one, each of
+    /// the best `runs` runs gets `first_stage` rollouts of polish, then the one that scores
+    /// highest after it continues with the rest of `evaluations`). 1: only the best run.
+    pub runs: usize,
+    /// Rollouts of each run's first polish stage when `runs` > 1.
+    pub first_stage: usize,
 }
 
 impl Default for PolishOptions {
     fn default() -> Self {
-        Self { evaluations: 0, members: 8 }
+        Self { evaluations: 0, members: 8, strategy: None, runs: 1, first_stage: 0 }
+    }
+}
+
+impl PolishOptions {
+    /// Progress calls of a [`fit_de_restarts`] of `restarts` runs with these settings after its
+    /// runs: one per generation of each polish stage plus its start.
+    pub fn progress_steps(&self, restarts: usize) -> usize {
+        if self.evaluations == 0 {
+            return 0;
+        }
+        let m = self.members.max(1);
+        let k = self.runs.min(restarts);
+        if k > 1 {
+            k * (self.first_stage / m + 1) + (self.evaluations.saturating_sub(k * self.first_stage)) / m + 1
+        } else {
+            self.evaluations / m + 1
+        }
     }
 }
 
@@ -539,7 +694,11 @@ pub fn polish(
     let members = order.len();
     let pop: Vec<Vec<f64>> = order.iter().map(|&i| start.population[i].clone()).collect();
     let evals: Vec<Evaluation> = order.iter().map(|&i| start.population_evals[i].clone()).collect();
-    let o = DeOptions { generations: polish.evaluations / members, ..*opts };
+    let o = DeOptions {
+        generations: polish.evaluations / members,
+        strategy: polish.strategy.unwrap_or(opts.strategy),
+        ..*opts
+    };
     let mut eval_all = |xs: &[Vec<f64>]| -> Vec<Evaluation> { xs.par_iter().map(|x| problem.evaluate(x)).collect() };
     let d = de_maximize_from(
         lower,
@@ -577,6 +736,20 @@ pub fn fit_de_restarts(
     if polish_opts.evaluations > 0 && polish_opts.members < 4 {
         return Err(InputError::new("polish_members", format!("must be >= 4, got {}", polish_opts.members)));
     }
+    if polish_opts.evaluations > 0
+        && polish_opts.runs > 1
+        && polish_opts.runs.min(restarts) * polish_opts.first_stage > polish_opts.evaluations
+    {
+        return Err(InputError::new(
+            "polish_first_stage",
+            format!(
+                "{} runs x {} first-stage rollouts exceed the polish's {}",
+                polish_opts.runs.min(restarts),
+                polish_opts.first_stage,
+                polish_opts.evaluations
+            ),
+        ));
+    }
     let mut runs: Vec<FitOutcome> = Vec::with_capacity(restarts);
     let mut stopped = false;
     for r in 0..restarts {
@@ -594,15 +767,58 @@ pub fn fit_de_restarts(
         }
     }
     let best = (0..runs.len()).fold(0, |b, i| if runs[i].best.score > runs[b].best.score { i } else { b });
-    let polished = if polish_opts.evaluations > 0 && !stopped {
+    let offset = restarts * (opts.generations + 1);
+    if polish_opts.evaluations == 0 || stopped {
+        let polished = runs[best].clone();
+        return Ok(RestartOutcome { runs, best, first_stage_scores: vec![], polished, polish_evaluations: 0 });
+    }
+    if polish_opts.runs.min(runs.len()) <= 1 {
         let o = DeOptions { seed: restart_seed(opts.seed, restarts), ..*opts };
-        let offset = restarts * (opts.generations + 1);
         let mut inner = |g: usize, best: f64| progress(offset + g, best);
-        polish(problem, &runs[best], lower, upper, &o, polish_opts, &mut inner)?
+        let polished = polish(problem, &runs[best], lower, upper, &o, polish_opts, &mut inner)?;
+        let polish_evaluations = polished.evaluations - runs[best].evaluations;
+        return Ok(RestartOutcome { runs, best, first_stage_scores: vec![], polished, polish_evaluations });
+    }
+    // Successive halving: the best `k` runs get a first polish stage each, the best of those the rest.
+    let k = polish_opts.runs.min(runs.len());
+    let mut order: Vec<usize> = (0..runs.len()).collect();
+    order.sort_by(|&a, &b| runs[b].best.score.total_cmp(&runs[a].best.score));
+    order.truncate(k);
+    let first = PolishOptions { evaluations: polish_opts.first_stage, ..*polish_opts };
+    let mut first_stage_scores = vec![None; runs.len()];
+    let mut staged: Vec<(usize, FitOutcome)> = Vec::with_capacity(k);
+    let mut off = offset;
+    let mut so_far = f64::NEG_INFINITY;
+    for (n, &r) in order.iter().enumerate() {
+        let o = DeOptions { seed: restart_seed(opts.seed, restarts + n), ..*opts };
+        let mut inner = |g: usize, best: f64| {
+            let go = progress(off + g, so_far.max(best));
+            stopped |= !go;
+            go
+        };
+        let q = polish(problem, &runs[r], lower, upper, &o, &first, &mut inner)?;
+        off += first.progress_steps(1);
+        so_far = so_far.max(q.best.score);
+        first_stage_scores[r] = Some(q.best.score);
+        staged.push((r, q));
+        if stopped {
+            break;
+        }
+    }
+    let w = (0..staged.len()).fold(0, |b, i| if staged[i].1.best.score > staged[b].1.best.score { i } else { b });
+    let spent: usize = staged.iter().map(|(r, q)| q.evaluations - runs[*r].evaluations).sum();
+    let (best, start) = staged.swap_remove(w);
+    let rest = polish_opts.evaluations - k * polish_opts.first_stage;
+    let polished = if rest > 0 && !stopped {
+        let o = DeOptions { seed: restart_seed(opts.seed, restarts + k), ..*opts };
+        let second = PolishOptions { evaluations: rest, ..*polish_opts };
+        let mut inner = |g: usize, b: f64| progress(off + g, so_far.max(b));
+        polish(problem, &start, lower, upper, &o, &second, &mut inner)?
     } else {
-        runs[best].clone()
+        start.clone()
     };
-    Ok(RestartOutcome { runs, best, polished })
+    let polish_evaluations = spent + (polished.evaluations - start.evaluations);
+    Ok(RestartOutcome { runs, best, first_stage_scores, polished, polish_evaluations })
 }
 
 #[cfg(test)]
@@ -677,7 +893,7 @@ mod tests {
         assert_eq!(calls, (0..6).collect::<Vec<_>>(), "progress counts generations over all restarts");
         assert_eq!(r.best_run(), &r.runs[r.best], "no polish asked for");
         assert!(fit_de_restarts(&p, &lo, &hi, &opts, 0, &PolishOptions::default(), &mut |_, _| true).is_err());
-        let po = PolishOptions { evaluations: 24, members: 8 };
+        let po = PolishOptions { evaluations: 24, members: 8, strategy: None, ..PolishOptions::default() };
         let q = fit_de_restarts(&p, &lo, &hi, &opts, 3, &po, &mut |_, _| true).unwrap();
         assert!(q.best_run().best.score >= q.runs[q.best].best.score, "the polish never loses");
         assert_eq!(q.evaluations(), 3 * 4 * 2 + 24);
@@ -728,7 +944,7 @@ mod tests {
             strategy: DeStrategy::Best1Bin,
         };
         let run = fit_de(&p, &lo, &hi, &opts, &mut |_, _| true).unwrap();
-        let po = PolishOptions { evaluations: 20, members: 5 };
+        let po = PolishOptions { evaluations: 20, members: 5, strategy: None, ..PolishOptions::default() };
         let mut calls = 0;
         let q = polish(&p, &run, &lo, &hi, &opts, &po, &mut |_, _| {
             calls += 1;
@@ -745,9 +961,99 @@ mod tests {
         let mut s: Vec<f64> = run.population_evals.iter().map(|e| e.score).collect();
         s.sort_by(|a, b| b.total_cmp(a));
         assert!(q.population_evals.iter().all(|e| e.score >= s[4]));
-        let few = PolishOptions { evaluations: 20, members: 3 };
+        let few = PolishOptions { evaluations: 20, members: 3, strategy: None, ..PolishOptions::default() };
         assert!(polish(&p, &run, &lo, &hi, &opts, &few, &mut |_, _| true).is_err());
         assert!(fit_de_restarts(&p, &lo, &hi, &opts, 1, &few, &mut |_, _| true).is_err());
+    }
+
+    #[test]
+    fn current_to_pbest_is_deterministic_elitist_within_bounds_and_leaves_best1bin_alone() {
+        let x = [4.65e-5, 0.002, 4.1e-5, 0.03, 0.2, 0.05];
+        let p = self_generated(&x);
+        let lo = [3.45e-5, 0.0004, 2.71e-5, 0.015, 0.0, 0.0];
+        let hi = [5.85e-5, 0.010, 5.49e-5, 0.035, 1.0, 0.2];
+        let opts = DeOptions {
+            population: 8,
+            generations: 6,
+            seed: 5,
+            mutation: 0.5,
+            mutation_max: 0.5,
+            crossover: 0.5,
+            strategy: DeStrategy::CurrentToPBest1Bin,
+        };
+        let a = fit_de(&p, &lo, &hi, &opts, &mut |_, _| true).unwrap();
+        assert_eq!(a, fit_de(&p, &lo, &hi, &opts, &mut |_, _| true).unwrap());
+        assert_eq!(a.evaluations, 8 * 7);
+        assert!(a.history.windows(2).all(|w| w[1] >= w[0]), "elitist");
+        assert!(a.history[6] > a.history[0], "it climbs on the self-made problem");
+        assert!(a.population.iter().all(|m| (0..6).all(|j| lo[j] <= m[j] && m[j] <= hi[j])));
+        // Its uniform start is the other strategies' (same seed), the trials are its own.
+        let b = fit_de(&p, &lo, &hi, &DeOptions { strategy: DeStrategy::Best1Bin, ..opts }, &mut |_, _| true).unwrap();
+        assert_eq!(a.history[0], b.history[0]);
+        assert_ne!(a.population, b.population);
+        // A polish may use it while the runs stay best/1/bin: the runs are unchanged.
+        let best = DeOptions { strategy: DeStrategy::Best1Bin, ..opts };
+        let po = PolishOptions {
+            evaluations: 40,
+            members: 5,
+            strategy: Some(DeStrategy::CurrentToPBest1Bin),
+            ..PolishOptions::default()
+        };
+        let q = fit_de_restarts(&p, &lo, &hi, &best, 2, &po, &mut |_, _| true).unwrap();
+        let plain = fit_de_restarts(&p, &lo, &hi, &best, 2, &PolishOptions::default(), &mut |_, _| true).unwrap();
+        assert_eq!(q.runs, plain.runs);
+        assert!(q.best_run().best.score >= q.runs[q.best].best.score);
+        let r = fit_de_restarts(&p, &lo, &hi, &best, 2, &PolishOptions { strategy: None, ..po }, &mut |_, _| true);
+        assert_ne!(q.polished, r.unwrap().polished, "the polish's strategy is used");
+    }
+
+    #[test]
+    fn a_polish_of_several_runs_continues_the_best_after_its_first_stage() {
+        let x = [4.65e-5, 0.002, 4.1e-5, 0.03, 0.2, 0.05];
+        let p = self_generated(&x);
+        let lo = [3.45e-5, 0.0004, 2.71e-5, 0.015, 0.0, 0.0];
+        let hi = [5.85e-5, 0.010, 5.49e-5, 0.035, 1.0, 0.2];
+        let opts = DeOptions {
+            population: 8,
+            generations: 2,
+            seed: 9,
+            mutation: 0.5,
+            mutation_max: 1.0,
+            crossover: 0.7,
+            strategy: DeStrategy::Best1Bin,
+        };
+        let po = PolishOptions {
+            evaluations: 40,
+            members: 4,
+            strategy: Some(DeStrategy::CurrentToPBest1Bin),
+            runs: 2,
+            first_stage: 12,
+        };
+        let mut calls = 0;
+        let q = fit_de_restarts(&p, &lo, &hi, &opts, 3, &po, &mut |_, _| {
+            calls += 1;
+            true
+        })
+        .unwrap();
+        assert_eq!(q, fit_de_restarts(&p, &lo, &hi, &opts, 3, &po, &mut |_, _| true).unwrap(), "deterministic");
+        assert_eq!(q.evaluations(), 3 * 8 * 3 + 40, "2 first stages of 12, then 16");
+        assert_eq!(calls, 3 * 3 + po.progress_steps(3));
+        assert_eq!(po.progress_steps(3), 2 * 4 + 5);
+        // The two best runs got a first stage, the other none; the winner of it continued.
+        let mut by_score: Vec<usize> = (0..3).collect();
+        by_score.sort_by(|&a, &b| q.runs[b].best.score.total_cmp(&q.runs[a].best.score));
+        assert!(q.first_stage_scores[by_score[2]].is_none());
+        let staged: Vec<f64> = by_score[..2].iter().map(|&r| q.first_stage_scores[r].unwrap()).collect();
+        assert_eq!(q.first_stage_scores[q.best], Some(staged[0].max(staged[1])));
+        // The first stage of the best run is the single-run polish of it for 12 rollouts.
+        let one = PolishOptions { evaluations: 12, runs: 1, ..po };
+        let single = fit_de_restarts(&p, &lo, &hi, &opts, 3, &one, &mut |_, _| true).unwrap();
+        assert_eq!(q.first_stage_scores[by_score[0]], Some(single.best_run().best.score));
+        assert!(q.best_run().best.score >= staged[0].max(staged[1]), "the second stage never loses");
+        assert!(q.best_run().history.windows(2).all(|w| w[1] >= w[0]));
+        let over = PolishOptions { first_stage: 24, ..po };
+        let e = fit_de_restarts(&p, &lo, &hi, &opts, 3, &over, &mut |_, _| true).unwrap_err();
+        assert!(e.to_string().contains("polish_first_stage"), "{e}");
     }
 
     #[test]
