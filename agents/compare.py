@@ -491,18 +491,22 @@ def _load_root(load: str) -> pathlib.Path:
 def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: Optional[str] = None,
         controllers=CONTROLLERS, eval_trials=EVAL_TRIALS, train_trials=TRAIN_TRIALS, budget: Optional[dict] = None,
         verbose: bool = True, argv=None, jobs: Optional[int] = None, configs: Optional[dict] = None,
-        prey_controllers=PREY_CONTROLLERS) -> dict:
+        prey_controllers=PREY_CONTROLLERS, fit_cache: Optional[str] = None) -> dict:
     """Train (or ``load``: a folder of policies, or ``"pretrained"``), evaluate, write every artifact.
 
     The TongueTrack-v1 table (``controllers`` on ``eval_trials``), its rliable IQM table and
     performance profile, the learned-excitation timings (:mod:`agents.excitations`) and the
     PreyCapture-v0 block (``prey_controllers`` on ``prey_episodes`` fresh prey per seed; empty: none).
+    The open-loop fits (one per trial and seed, at ``budget``'s fit settings) are cached as JSON in
+    ``fit_cache`` (default ``OUT/fits``); a residual policy trains on the fits of its training trials
+    and is evaluated on the held-out trial's fit, the one the ``openloop`` row replays.
     """
     from frogtongue.animate import animate
-    from frogtongue.fit import fit_trial, plant_for_trial, simulate_fit
+    from frogtongue.fit import plant_for_trial, simulate_fit
 
     from . import excitations, stats
     from .openloop import OpenLoopEMGPolicy
+    from .residual import cached_fit
 
     t_start = time.perf_counter()
     b = dict(BUDGETS["quick" if quick else "default"])
@@ -519,13 +523,18 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     folder_of = {(task, a, s): policy_folder(root, a, s, task) for task, algos, n in (("track", learned, seeds),
                                                                                      ("prey", prey_learned, prey_seeds))
                  for a in algos for s in range(n)}
+    fit_kw = {"population": b["fit_population"], "generations": b["fit_generations"], "restarts": b["fit_restarts"],
+              "polish_evaluations": b["fit_polish"]}
+    if fit_cache is None:
+        fit_cache = str(outp / "fits")
     if not load:
         for (task, algo, s), folder in folder_of.items():
             steps = b[f"{algo}_steps"] if task == "track" else b[f"prey_{algo}_steps"]
             train_jobs.append(dict(algo=algo, env_id=TRACK if task == "track" else PREY, timesteps=steps, seed=s,
                                    out=str(folder), train_trials=list(train_trials), eval_trials=list(eval_trials),
                                    overrides=QUICK_OVERRIDES[algo] if quick else None, checkpoints=not quick,
-                                   progress_bar=False, config=(configs or {}).get(algo)))
+                                   progress_bar=False, config=(configs or {}).get(algo), fit_cache=fit_cache,
+                                   residual_fit=fit_kw))
         train_all(train_jobs, default_jobs() if jobs is None else int(jobs), log)
     for (task, algo, s), folder in folder_of.items():
         policies[(algo, s) if task == "track" else ("prey", algo, s)] = LoadedPolicy(folder, algo)
@@ -533,9 +542,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
 
     def fitted(tr, s):
         if (tr.id, s) not in fits:
-            fits[(tr.id, s)] = fit_trial(tr, population=b["fit_population"], generations=b["fit_generations"],
-                                         restarts=b["fit_restarts"], polish_evaluations=b["fit_polish"], seed=s,
-                                         progress=False)
+            fits[(tr.id, s)] = cached_fit(tr, s, fit_kw, fit_cache)
         return fits[(tr.id, s)]
 
     for tr in trials:
@@ -557,6 +564,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
                         f"({res.evaluations} rollouts, {res.elapsed_s:.1f} s wall, {pol.cpu_s:.1f} s CPU)")
                 else:
                     pol = policies[(c, s)]
+                    if pol.residual:  # a residual policy acts on this trial's open-loop fit (the openloop row's)
+                        pol = pol.on_base(OpenLoopEMGPolicy(fitted(tr, s), tr).actions)
                 raw = c == "openloop" or getattr(pol, "action_mode", "normalized") == "raw"
                 row, ro = evaluate_one(c, pol, tr, s, raw=raw)
                 if s == 0:
@@ -674,6 +683,9 @@ def main(argv=None) -> int:
     p.add_argument("--sac-config", default=None, help="RL-Zoo YAML for SAC (default agents/configs/sac.yml)")
     p.add_argument("--tqc-config", default=None, help="RL-Zoo YAML for TQC (default agents/configs/tqc.yml)")
     p.add_argument("--crossq-config", default=None, help="RL-Zoo YAML for CrossQ (default agents/configs/crossq.yml)")
+    p.add_argument("--fit-cache", default=None,
+                   help="folder caching the open-loop fits per trial and seed as JSON (default OUT/fits); "
+                        "runs with the same fit settings can share one")
     p.add_argument("--jobs", type=int, default=None,
                    help="training processes at once (default: the usable cores); results do not depend on it")
     a = p.parse_args(argv)
@@ -696,7 +708,7 @@ def main(argv=None) -> int:
     configs = {k: v for k, v in (("ppo", a.ppo_config), ("sac", a.sac_config), ("tqc", a.tqc_config),
                                  ("crossq", a.crossq_config)) if v}
     run(a.out, quick=a.quick, seeds=a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
-        configs=configs, prey_controllers=prey_ctrl)
+        configs=configs, prey_controllers=prey_ctrl, fit_cache=a.fit_cache)
     return 0
 
 

@@ -6,7 +6,9 @@
 
 The env is the one the policy was trained on (``train.json``), with its default reward and no
 randomization; of the training ``env_kwargs`` only the action mapping (``max_excitation``) and
-the plant (``plant``, set by a sweep's plant axis) are kept, as in :mod:`agents.compare`.
+the plant (``plant``, set by a sweep's plant axis) are kept, as in :mod:`agents.compare`. A
+residual policy (:mod:`agents.residual`) acts on the open-loop fit of each trial saved beside it
+(``residual_bases.npz``: its training and eval trials), so only those trials can be scored.
 TongueTrack: each episode tracks one of ``--trials`` (default: the held-out trials, cycled);
 PreyStrike and PreyCapture: each episode draws a fresh prey (reset seed ``S + episode``). Prints
 mean ± 95 % CI (Student t over episodes) of the return, the success rate (PreyStrike: contact;
@@ -60,9 +62,16 @@ def evaluate(folder, episodes: int = 30, seed: int = 0, trials: Optional[Sequenc
     rows = []
     if is_tracking(env_id):
         tr_list = trials_by_id(list(trials or EVAL_TRIALS), env_id)
+        # A residual policy acts on each trial's open-loop fit, saved beside it (no refit).
+        bases = policy.saved_bases() if policy.residual else {}
+        missing = [t.id for t in tr_list if policy.residual and t.id not in bases]
+        if missing:
+            raise ValueError(f"trials: {folder} is a residual policy with base actions for {sorted(bases)} only, "
+                             f"not {missing}")
         for k in range(episodes):
             tr = tr_list[k % len(tr_list)]
-            ro = rollout(policy, tr, seed=seed + k, env_id=env_id)
+            pol = policy.on_base(bases[tr.id]) if policy.residual else policy
+            ro = rollout(pol, tr, seed=seed + k, env_id=env_id, raw=bool(policy.residual))
             sc = score(ro, tr)
             rows.append({"episode": k, "trial": tr.id, "return": ro["return"], "success": sc["success"],
                          "length": len(ro["inputs"]), "r2_gape": sc["r2_gape"], "rmse_tongue_mm": sc["rmse_tongue_mm"],

@@ -117,13 +117,27 @@ def env_kwargs(env_id: str, trials: Optional[Sequence[str]], extra: Optional[dic
 
 
 def make_venv(env_id: str, n_envs: int, seed: int, trials=None, normalize: bool = True, training: bool = True,
-              extra_kwargs: Optional[dict] = None, num_threads: Optional[int] = None):
+              extra_kwargs: Optional[dict] = None, num_threads: Optional[int] = None, residual=None):
+    """The training (or eval) VecEnv: the native batch under VecMonitor (+ VecNormalize).
+
+    ``residual``: ``(spec, bases)`` (:func:`agents.residual.parse_spec`, ``{trial id: raw actions}``)
+    makes the batch raw-action and wraps it in :class:`agents.residual.ResidualVecEnv` (below VecMonitor).
+    """
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from frogtongue.sb3 import FrogtongueSB3VecEnv
 
-    venv = VecMonitor(FrogtongueSB3VecEnv(env_id, num_envs=n_envs, num_threads=num_threads,
-                                          **env_kwargs(env_id, trials, extra_kwargs)))
+    kw = env_kwargs(env_id, trials, extra_kwargs)
+    if residual is None:
+        inner = FrogtongueSB3VecEnv(env_id, num_envs=n_envs, num_threads=num_threads, **kw)
+    else:
+        from .residual import ResidualMap, ResidualVecEnv, raw_bounds
+
+        spec, bases = residual
+        inner = FrogtongueSB3VecEnv(env_id, num_envs=n_envs, num_threads=num_threads, action_mode="raw", **kw)
+        low, high = raw_bounds(kw)
+        inner = ResidualVecEnv(inner, ResidualMap(bases, low, high, spec["scale"], spec["observe_base"]))
+    venv = VecMonitor(inner)
     venv.seed(seed)
     if normalize:
         venv = VecNormalize(venv, training=training, norm_obs=True, norm_reward=training, gamma=0.99)
@@ -220,13 +234,20 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
           eval_trials: Optional[Sequence[str]] = EVAL_TRIALS, config: Optional[str] = None,
           overrides: Optional[dict] = None, n_envs: Optional[int] = None, eval_freq: Optional[int] = None,
           checkpoints: bool = True, progress_bar: Optional[bool] = None, verbose: int = 0,
-          num_threads: Optional[int] = None, config_entry: Optional[dict] = None) -> dict:
+          num_threads: Optional[int] = None, config_entry: Optional[dict] = None,
+          fit_cache: Optional[str] = None, residual_fit: Optional[dict] = None) -> dict:
     """Train and save ``DIR/model.zip`` + ``DIR/vecnormalize.pkl``; returns paths and settings.
 
     ``num_threads``: threads of the native env batch (default: all cores); the result does not
     depend on it (the batch is bit-identical on any thread count; torch runs on one thread).
     ``config_entry``: the RL-Zoo entry itself (as :func:`load_config` returns it) instead of
     reading ``config``; :mod:`agents.sweep` ships entries to Ray workers this way.
+
+    A ``residual`` entry (``{scale, observe_base, fit}``, :mod:`agents.residual`) trains a residual
+    policy on the open-loop EMG fit of each episode's trial: the fits of the training and eval
+    trials (fitter seed = ``seed``) are made first (cached in ``fit_cache`` when given), their raw
+    actions saved as ``DIR/residual_bases.npz``, and the settings in ``train.json``;
+    ``residual_fit`` (fit settings) replaces the entry's ``fit`` (agents.compare passes its own).
     """
     import torch
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
@@ -238,14 +259,29 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     cfg = dict(config_entry) if config_entry is not None else load_config(algo, env_id, config)
     cfg.update(overrides or {})
     extra, action_init = _env_extras(cfg)
+    from .residual import BASES_FILE, RESIDUAL_KEY, base_actions, fit_settings, parse_spec
+
+    spec = parse_spec(cfg.pop(RESIDUAL_KEY, None))
+    if spec is not None and residual_fit is not None:
+        spec["fit"] = fit_settings(residual_fit)
     cfg_envs, cfg_steps, normalize, policy, hyper = _hyper(cfg)
     n_envs = n_envs or cfg_envs
     timesteps = int(timesteps or cfg_steps)
     if not is_tracking(env_id):
+        if spec is not None:
+            raise ValueError(f"residual: a residual on the open-loop fit needs a tracking env, got {env_id!r}")
         train_trials = eval_trials = None
     out_dir = pathlib.Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    venv = make_venv(env_id, n_envs, seed, train_trials, normalize, extra_kwargs=extra, num_threads=num_threads)
+    res_train = res_eval = None
+    if spec is not None:
+        bases = base_actions(trials_by_id(list(dict.fromkeys(list(train_trials) + list(eval_trials or []))), env_id),
+                             seed, spec["fit"], fit_cache)
+        np.savez(out_dir / BASES_FILE, **bases)
+        res_train = (spec, {k: bases[k] for k in train_trials})
+        res_eval = (spec, {k: bases[k] for k in eval_trials or []})
+    venv = make_venv(env_id, n_envs, seed, train_trials, normalize, extra_kwargs=extra, num_threads=num_threads,
+                     residual=res_train)
     cls = algo_class(algo)
     model = cls(policy, venv, seed=seed, verbose=verbose, **hyper)
     if action_init is not None:
@@ -259,7 +295,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
                                             save_vecnormalize=normalize))
     if eval_freq != 0:
         eval_env = make_venv(env_id, 1, seed + 10_000, eval_trials, normalize, training=False, extra_kwargs=extra,
-                             num_threads=1)
+                             num_threads=1, residual=res_eval)
         n_eval = len(eval_trials) if eval_trials else 5
         callbacks.append(EvalCallback(eval_env, n_eval_episodes=n_eval, best_model_save_path=str(out_dir),
                                       log_path=str(out_dir), eval_freq=max((eval_freq or timesteps // 4) // n_envs, 1),
@@ -282,7 +318,8 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     info = {"algo": algo, "env": env_id, "timesteps": timesteps, "seed": seed, "n_envs": n_envs,
             "train_trials": list(train_trials or []), "eval_trials": list(eval_trials or []),
             "hyperparameters": {k: (repr(v) if k == "policy_kwargs" else v) for k, v in hyper.items()},
-            "env_kwargs": extra, "action_init": action_init,
+            "env_kwargs": extra, "action_init": action_init, "residual": spec,
+            "residual_fit_seed": seed if spec is not None else None,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}
     (out_dir / "train.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     model.logger.close()
@@ -327,6 +364,10 @@ class LoadedPolicy:
         #: keeps those that map actions (``max_excitation``), not randomization or reward weights.
         self.env_kwargs = dict(meta.get("env_kwargs") or {})
         self.env_id = meta.get("env")
+        #: A residual policy's settings (:mod:`agents.residual`: ``scale``, ``observe_base``, ``fit``), else None:
+        #: its actions are residuals on the open-loop fit of the episode's trial (:meth:`on_base`).
+        self.residual = meta.get("residual")
+        self.folder = folder
         self.norm = None
         if not (folder / "model.zip").exists() and (folder / SMALL_POLICY).exists():
             self.model = _actor_class(algo).load(str(folder / SMALL_POLICY), device="cpu")
@@ -339,6 +380,23 @@ class LoadedPolicy:
         if (folder / "vecnormalize.pkl").exists():
             with open(folder / "vecnormalize.pkl", "rb") as fh:
                 self.norm = pickle.load(fh)
+
+    def on_base(self, base: np.ndarray):
+        """This residual policy on one trial's base action sequence (raw, ``(n_steps, 3)``): a
+        raw-action policy (:class:`agents.residual.ResidualPolicy`)."""
+        from .residual import ResidualPolicy
+
+        if not self.residual:
+            raise ValueError(f"{self.folder}: not a residual policy (train.json has no residual settings)")
+        return ResidualPolicy(self, base, self.residual["scale"], self.residual["observe_base"])
+
+    def saved_bases(self) -> dict:
+        """The base action sequences saved beside a residual policy (``residual_bases.npz``: the
+        open-loop fits of its training and eval trials, fitter seed = the training seed)."""
+        from .residual import BASES_FILE
+
+        with np.load(self.folder / BASES_FILE) as z:
+            return {k: z[k] for k in z.files}
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         obs = np.asarray(observation, dtype=np.float32)
@@ -368,6 +426,12 @@ def export_small(src, dst) -> dict:
             vn = pickle.load(fh)
         np.savez(dst / SMALL_NORM, mean=vn.obs_rms.mean, var=vn.obs_rms.var, epsilon=np.float64(vn.epsilon),
                  clip_obs=np.float64(vn.clip_obs))
+    from .residual import BASES_FILE
+
+    if (src / BASES_FILE).exists():  # a residual policy's bases: only those of its eval trials travel
+        with np.load(src / BASES_FILE) as z:
+            keep = [k for k in (meta.get("eval_trials") or z.files) if k in z.files]
+            np.savez(dst / BASES_FILE, **{k: z[k] for k in keep})
     small = {k: v for k, v in meta.items() if k not in ("model", "vecnormalize")}
     small["exported_from"] = str(src)
     (dst / "train.json").write_text(json.dumps(small, indent=2) + "\n", encoding="utf-8")
