@@ -8,7 +8,7 @@ it, the ``openloop`` row of :mod:`agents.compare`) — in the env's raw action s
     raw_k = clip(base_k + a · scale · (high − low), low, high)
 
 per channel (jaw torque, GG, HG excitation), ``scale`` a fraction of the channel's raw action
-range (``(low, high)`` of ``action_mode="raw"``: ±T_max N·m, excitations 0..e_max). Where the
+range (one number, or one per channel) (``(low, high)`` of ``action_mode="raw"``: ±T_max N·m, excitations 0..e_max). Where the
 residual is 0 the base action passes unchanged, so a zero residual replays the open-loop fit to the
 bit. With ``observe_base`` the observation gets three more entries: the base action about to be
 applied, mapped linearly from the raw box to [−1, 1].
@@ -40,7 +40,7 @@ __all__ = ["RESIDUAL_KEY", "BASES_FILE", "parse_spec", "fit_settings", "cached_f
            "ResidualMap", "ResidualVecEnv", "ResidualEnv", "ResidualPolicy", "raw_bounds"]
 
 #: The key of an RL-Zoo config entry (or an override) that makes agents.train train a residual policy:
-#: ``residual: {scale: 0.05, observe_base: true}`` (and optionally ``fit: {population: ..., ...}``).
+#: ``residual: {scale: [0.0025, 0.01, 0.0005], observe_base: true}`` (one fraction, or one per channel) (and optionally ``fit: {population: ..., ...}``).
 RESIDUAL_KEY = "residual"
 #: File of the bases beside a trained policy (one array per trial id, raw actions, float32).
 BASES_FILE = "residual_bases.npz"
@@ -61,7 +61,8 @@ def fit_settings(fit: Optional[Mapping] = None) -> dict:
 
 
 def parse_spec(spec) -> Optional[dict]:
-    """Check a ``residual`` config entry: ``{"scale": float in (0, 1], "observe_base": bool, "fit": {...}}``."""
+    """Check a ``residual`` config entry: ``{"scale": fraction(s) of the action range, "observe_base": bool,
+    "fit": {...}}``; returns it with ``scale`` as three fractions (jaw torque, GG, HG) and the fit settings."""
     if spec is None or spec is False:
         return None
     if not isinstance(spec, Mapping):
@@ -69,10 +70,14 @@ def parse_spec(spec) -> Optional[dict]:
     bad = set(spec) - {"scale", "observe_base", "fit"}
     if bad:
         raise ValueError(f"residual: unknown key(s) {sorted(bad)}; expected scale, observe_base, fit")
-    scale = float(spec.get("scale", 0.05))
-    if not (0.0 < scale <= 1.0) or not np.isfinite(scale):
-        raise ValueError(f"residual.scale: the residual's fraction of each channel's action range, in (0, 1], "
-                         f"got {scale}")
+    raw = spec.get("scale", 0.01)
+    try:
+        scale = [float(raw)] * 3 if np.ndim(raw) == 0 else [float(v) for v in raw]
+    except (TypeError, ValueError):
+        scale = []
+    if len(scale) != 3 or not all(np.isfinite(v) and 0.0 <= v <= 1.0 for v in scale) or max(scale) <= 0.0:
+        raise ValueError("residual.scale: the residual's fraction of each channel's action range (jaw torque, GG, "
+                         f"HG), a number or three, each in [0, 1] and not all 0; got {raw!r}")
     return {"scale": scale, "observe_base": bool(spec.get("observe_base", False)),
             "fit": fit_settings(spec.get("fit"))}
 
@@ -132,13 +137,13 @@ class ResidualMap:
     """The residual arithmetic: per trial id a base action sequence (raw, ``(n, 3)``), the raw box
     ``low``/``high`` and the residual ``scale`` (fraction of ``high − low`` at action ±1)."""
 
-    def __init__(self, bases: Mapping[str, np.ndarray], low, high, scale: float, observe_base: bool) -> None:
+    def __init__(self, bases: Mapping[str, np.ndarray], low, high, scale, observe_base: bool) -> None:
         self.bases = {k: np.asarray(v, np.float32) for k, v in bases.items()}
         if not self.bases or any(b.ndim != 2 or b.shape[1] != 3 or len(b) == 0 for b in self.bases.values()):
             raise ValueError("residual: every base must be a non-empty (n_steps, 3) action sequence")
         self.low, self.high = np.asarray(low, np.float32), np.asarray(high, np.float32)
         self.width = (self.high - self.low).astype(np.float32)
-        self.scale = np.float32(scale)
+        self.scale = np.broadcast_to(np.asarray(scale, np.float32), (3,)).copy()
         self.observe_base = bool(observe_base)
 
     def base(self, trial_id: str, k: int) -> np.ndarray:
@@ -261,7 +266,7 @@ class ResidualPolicy:
 
     action_mode = "raw"
 
-    def __init__(self, policy, base: np.ndarray, scale: float, observe_base: bool, *,
+    def __init__(self, policy, base: np.ndarray, scale, observe_base: bool, *,
                  env_kwargs: Optional[Mapping] = None, phase_index: int = -1) -> None:
         self.policy = policy
         self.env_kwargs = dict(env_kwargs if env_kwargs is not None else getattr(policy, "env_kwargs", {}) or {})

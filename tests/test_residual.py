@@ -62,9 +62,14 @@ def test_the_residual_arithmetic():
     with pytest.raises(KeyError, match="no base action sequence for trial 'u'"):
         m.action("u", 0, [0, 0, 0])
     assert parse_spec(None) is None
-    assert parse_spec({"scale": 0.1})["observe_base"] is False
-    with pytest.raises(ValueError, match=r"residual.scale: .* in \(0, 1\], got 0.0"):
-        parse_spec({"scale": 0.0})
+    assert parse_spec({"scale": 0.1}) == {"scale": [0.1, 0.1, 0.1], "observe_base": False, "fit": parse_spec({})["fit"]}
+    assert parse_spec({"scale": [0.01, 0.02, 0.0]})["scale"] == [0.01, 0.02, 0.0]
+    for bad in (0.0, [0.1, 0.1], [0.1, 2.0, 0.1], "big", [0.0, 0.0, 0.0]):
+        with pytest.raises(ValueError, match=r"residual.scale: .* each in \[0, 1\] and not all 0"):
+            parse_spec({"scale": bad})
+    # one fraction per channel: HG's residual can be kept far smaller than the torque's
+    m3 = ResidualMap({"t": base}, low, high, [0.05, 0.01, 0.001], observe_base=False)
+    assert np.allclose(m3.action("t", 0, [1.0, 1.0, 1.0]), [6e-5, 0.31, 0.001], rtol=1e-6)
     with pytest.raises(ValueError, match="unknown key"):
         parse_spec({"scale": 0.1, "obs": True})
     with pytest.raises(ValueError, match="residual.fit: unknown setting 'pop'"):
@@ -137,12 +142,12 @@ def test_training_a_residual_policy_saves_its_bases_and_evaluates_on_them(tmp_pa
     from agents.evaluate import evaluate
 
     cfg = load_config("ppo", TRACK, str(ROOT / "agents" / "configs" / "ablations" / "ppo_residual.yml"))
-    assert parse_spec(cfg["residual"]) == {"scale": 0.05, "observe_base": True, "fit": parse_spec({})["fit"]}
+    assert parse_spec(cfg["residual"]) == {"scale": [0.0025, 0.01, 0.0005], "observe_base": True, "fit": parse_spec({})["fit"]}
     train("ppo", timesteps=512, seed=0, out=str(tmp_path), train_trials=["L-1_t1", "L-2_t1"],
           eval_trials=["L-1_t3"], checkpoints=False, progress_bar=False, eval_freq=0, config_entry=cfg,
           overrides=dict(n_steps=64, batch_size=64, n_epochs=1), fit_cache=str(fit_cache), residual_fit=TINY_FIT)
     saved = json.loads((tmp_path / "train.json").read_text())
-    assert saved["residual"] == {"scale": 0.05, "observe_base": True, "fit": TINY_FIT}
+    assert saved["residual"] == {"scale": [0.0025, 0.01, 0.0005], "observe_base": True, "fit": TINY_FIT}
     assert saved["residual_fit_seed"] == 0 and "max_excitation" not in saved["env_kwargs"]
     pol = LoadedPolicy(tmp_path)
     bases = pol.saved_bases()
@@ -153,9 +158,9 @@ def test_training_a_residual_policy_saves_its_bases_and_evaluates_on_them(tmp_pa
     tr = trials_by_id(["L-1_t3"])[0]
     row, ro = evaluate_one("ppo", pol.on_base(bases["L-1_t3"]), tr, 0, raw=True)
     assert row["return"] == res["rows"][0]["return"]
-    # the untrained-ish policy stays near its zero residual start: within 5 % of the range of the base
+    # the untrained-ish policy stays near its zero residual start: within its bound of the base (0.25 %, 1 %, 0.05 % of the range)
     width = np.array([2e-4, 1.0, 1.0])
-    assert np.all(np.abs(ro["inputs"] - bases["L-1_t3"]) <= 0.05 * width + 1e-7)
+    assert np.all(np.abs(ro["inputs"] - bases["L-1_t3"]) <= np.array([0.0025, 0.01, 0.0005]) * width + 1e-7)
     with pytest.raises(ValueError, match="residual policy with base actions for"):
         evaluate(tmp_path, episodes=1, trials=["L-3_t3"])
     # the small export carries the held-out trials' bases and acts the same

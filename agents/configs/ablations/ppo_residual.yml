@@ -1,6 +1,7 @@
 # Variant of agents/configs/ppo.yml (docs/policies.md, "PPO and the success bar"): residual PPO: the policy's
-# action is a residual of +-5 % of each channel's raw action range added to
-# the open-loop EMG fit of the episode's trial, the base action observed
+# action is a residual added to the open-loop EMG fit of the episode's trial, of at most 0.25 % (jaw torque),
+# 1 % (GG) and 0.05 % (HG) of each channel's raw action range (the plant's sensitivity to each:
+# benchmarks/residual_sensitivity.py), the base action observed
 # (agents/residual.py; Silver et al. 2018, Johannink et al. 2019). Raw actions, so no max_excitation (the
 # open-loop fit's excitations use the full range); the untrained policy's mean residual is 0 (action_init),
 # i.e. it starts as the open-loop fit. `residual` is agents.train's key, not RL Zoo's.
@@ -9,7 +10,7 @@ frogtongue/TongueTrack-v1:
   n_timesteps: 300000
   policy: MlpPolicy
   normalize: true
-  residual: {scale: 0.05, observe_base: true}
+  residual: {scale: [0.0025, 0.01, 0.0005], observe_base: true}
   callback:
     - agents.callbacks.InitialAction: {action: [0.0, 0.0, 0.0]}
   n_steps: 500

@@ -8,7 +8,7 @@ frogtongue/TongueTrack-v1:
   n_timesteps: 300000
   policy: MlpPolicy
   normalize: true
-  residual: {scale: 0.05, observe_base: false}
+  residual: {scale: [0.0025, 0.01, 0.0005], observe_base: false}
   callback:
     - agents.callbacks.InitialAction: {action: [0.0, 0.0, 0.0]}
   n_steps: 500

@@ -1,5 +1,5 @@
 # Variant of agents/configs/ppo.yml (docs/policies.md, "PPO and the success bar"): residual PPO as
-# ppo_residual.yml with a residual of +-10 % of the action range
+# ppo_residual.yml with residuals of 0.1 %, 0.5 % and 0.02 % of the action range
 # (agents/residual.py; Silver et al. 2018, Johannink et al. 2019). Raw actions, so no max_excitation (the
 # open-loop fit's excitations use the full range); the untrained policy's mean residual is 0 (action_init),
 # i.e. it starts as the open-loop fit. `residual` is agents.train's key, not RL Zoo's.
@@ -8,7 +8,7 @@ frogtongue/TongueTrack-v1:
   n_timesteps: 300000
   policy: MlpPolicy
   normalize: true
-  residual: {scale: 0.1, observe_base: true}
+  residual: {scale: [0.001, 0.005, 0.0002], observe_base: true}
   callback:
     - agents.callbacks.InitialAction: {action: [0.0, 0.0, 0.0]}
   n_steps: 500
