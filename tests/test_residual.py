@@ -170,3 +170,28 @@ def test_training_a_residual_policy_saves_its_bases_and_evaluates_on_them(tmp_pa
     small = LoadedPolicy(tmp_path / "small")
     assert set(small.saved_bases()) == {"L-1_t3"}
     assert evaluate(tmp_path / "small", episodes=1, seed=0, trials=["L-1_t3"])["rows"][0]["return"] == row["return"]
+
+
+def test_compare_scores_a_residual_ppo_row_on_the_openloop_rows_fits(tmp_path):
+    """agents.compare with a residual PPO config: the policy trains on its training trials' fits and
+    is scored on each held-out trial's fit, the one the openloop row replays (the shared fit cache)."""
+    from agents.compare import main
+
+    out = tmp_path / "run"
+    cfg = str(ROOT / "agents" / "configs" / "ablations" / "ppo_residual_noobs.yml")
+    assert main(["--quick", "--seeds", "1", "--controllers", "zero,openloop,ppo", "--prey-controllers", "",
+                 "--ppo-config", cfg, "--jobs", "1", "--out", str(out)]) == 0
+    data = json.loads((out / "results.json").read_text())
+    assert {r["controller"] for r in data["rows"]} == {"zero", "openloop", "ppo"}
+    fits = sorted(p.name.split("_s")[0] for p in (out / "fits").glob("*.json"))
+    assert fits == sorted(["L-1_t1", "L-1_t2", "L-2_t1", "L-2_t2", "L-3_t1", "L-3_t2", "L-1_t3", "L-2_t3", "L-3_t3"])
+    pol = LoadedPolicy(out / "policies" / "ppo_s0")
+    assert pol.residual["fit"] == {"population": 8, "generations": 2, "restarts": 1, "polish_evaluations": 0}
+    saved = pol.saved_bases()
+    ret = {(r["controller"], r["trial"]): r["return"] for r in data["rows"]}
+    for tr in trials_by_id(["L-1_t3", "L-2_t3", "L-3_t3"]):
+        ol = OpenLoopEMGPolicy(cached_fit(tr, 0, pol.residual["fit"], out / "fits"), tr)
+        assert saved[tr.id].tobytes() == ol.actions.tobytes()  # trained beside the very fit it is scored on
+        row, _ = evaluate_one("ppo", pol.on_base(ol.actions), tr, 0, raw=True)
+        assert row["return"] == ret[("ppo", tr.id)]
+        assert evaluate_one("openloop", ol, tr, 0, raw=True)[0]["return"] == ret[("openloop", tr.id)]
