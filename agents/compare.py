@@ -2,7 +2,7 @@
 
     python -m agents.compare [--quick] [--out DIR] [--seeds N] [--load DIR|pretrained] [--jobs J]
         [--ppo-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE] [--controllers a,b]
-        [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N]
+        [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
 
 Task: ``frogtongue/TongueTrack-v1`` (:data:`agents.train.TRACK`, the plant with a mouth) on the
 mouth plant's reference set, then a ``frogtongue/PreyCapture-v0`` block (:data:`agents.train.PREY`,
@@ -33,7 +33,10 @@ Writes into DIR: ``results.csv``, ``prey_results.csv``, ``excitations.csv``, ``r
 ``table.md``, ``paths.png``, ``excitations.png``, ``excitation_timing.png``,
 ``performance_profile.png``, ``strike_openloop.gif``, ``strike_ppo.gif``, ``command.txt`` (the
 exact command and package versions) and ``policies/{ppo,sac}_s{seed}/``,
-``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained).
+``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained)
+and ``fits/`` (the open-loop fits per trial and seed as JSON, reused by later runs given the same
+``--fit-cache``; a residual PPO config, :mod:`agents.residual`, trains on its training trials' fits and
+acts on the held-out trial's, the ``openloop`` row's).
 """
 
 from __future__ import annotations

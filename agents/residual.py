@@ -23,11 +23,13 @@ reset and read by :class:`ResidualPolicy` from the observation's ``phase`` entry
 
 The bases come from :func:`base_actions`: one fit per trial and fitter seed, at the fit settings
 given (``frogtongue.fit.DEFAULT_*`` unless told), cached as JSON in a folder when one is given (the
-fit is deterministic for its settings and seed, so a cached fit replays the same actions to the bit).
+fit is deterministic for its settings and seed, so a cached fit replays the same actions to the bit;
+the cache key holds the trial's data and a digest of the fitter's code, so a changed fit is refitted).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import pathlib
@@ -82,9 +84,29 @@ def parse_spec(spec) -> Optional[dict]:
             "fit": fit_settings(spec.get("fit"))}
 
 
+@functools.lru_cache(maxsize=1)
+def _fitter_digest() -> str:
+    """A digest of the fitter's code (``frogtongue/fit.py`` and the native extension), so a cached fit
+    is never reused after either changes."""
+    import frogtongue._native as native
+    import frogtongue.fit as fit_mod
+
+    h = hashlib.sha256()
+    for path in (fit_mod.__file__, native.__file__):
+        h.update(pathlib.Path(path).read_bytes())
+    return h.hexdigest()
+
+
 def _fit_key(trial, seed: int, fit: Mapping) -> str:
+    data = hashlib.sha256()
+    for k in ("time_s", "gape_rad", "jaw_tip_xy_m", "tongue_tip_xy_m", "emg_time_s"):
+        data.update(np.asarray(getattr(trial, k) if getattr(trial, k) is not None else [], float).tobytes())
+    for m in sorted(trial.emg):
+        data.update(m.encode() + np.asarray(trial.emg[m], float).tobytes())
+    data.update(repr((trial.body_mass_g, trial.emg_rate_hz)).encode())
     blob = json.dumps({"trial": trial.id, "seed": int(seed), "fit": dict(sorted(fit.items())),
-                       "t0": float(np.asarray(trial.time_s)[0]), "n": len(trial.time_s)}, sort_keys=True)
+                       "data": data.hexdigest(),
+                       "fitter": _fitter_digest()}, sort_keys=True)
     return f"{trial.id}_s{int(seed)}_{hashlib.sha256(blob.encode()).hexdigest()[:12]}"
 
 
