@@ -8,10 +8,10 @@ it, the ``openloop`` row of :mod:`agents.compare`) — in the env's raw action s
     raw_k = clip(base_k + a · scale · (high − low), low, high)
 
 per channel (jaw torque, GG, HG excitation), ``scale`` a fraction of the channel's raw action
-range (one number, or one per channel) (``(low, high)`` of ``action_mode="raw"``: ±T_max N·m, excitations 0..e_max). Where the
-residual is 0 the base action passes unchanged, so a zero residual replays the open-loop fit to the
-bit. With ``observe_base`` the observation gets three more entries: the base action about to be
-applied, mapped linearly from the raw box to [−1, 1].
+range, one number or one per channel (``(low, high)`` of ``action_mode="raw"``: ±T_max N·m,
+excitations 0..e_max). Where the residual is 0 the base action passes unchanged, so a zero
+residual replays the open-loop fit to the bit. With ``observe_base`` the observation gets three
+more entries: the base action about to be applied, mapped linearly from the raw box to [−1, 1].
 
 Pieces: :class:`ResidualMap` (the arithmetic, per trial id), :class:`ResidualVecEnv` (an SB3
 ``VecEnvWrapper`` over :class:`frogtongue.sb3.FrogtongueSB3VecEnv` made with ``action_mode="raw"``,
@@ -37,12 +37,14 @@ from typing import Mapping, Optional, Sequence
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvWrapper
 
 __all__ = ["RESIDUAL_KEY", "BASES_FILE", "parse_spec", "fit_settings", "cached_fit", "base_actions",
            "ResidualMap", "ResidualVecEnv", "ResidualEnv", "ResidualPolicy", "raw_bounds"]
 
 #: The key of an RL-Zoo config entry (or an override) that makes agents.train train a residual policy:
-#: ``residual: {scale: [0.0025, 0.01, 0.0005], observe_base: true}`` (one fraction, or one per channel) (and optionally ``fit: {population: ..., ...}``).
+#: ``residual: {scale: [0.0025, 0.01, 0.0005], observe_base: true}`` (one fraction, or one per channel;
+#: optionally ``fit: {population: ..., ...}``).
 RESIDUAL_KEY = "residual"
 #: File of the bases beside a trained policy (one array per trial id, raw actions, float32).
 BASES_FILE = "residual_bases.npz"
@@ -205,10 +207,6 @@ def _residual_space() -> gym.spaces.Box:
     return gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
 
 
-try:
-    from stable_baselines3.common.vec_env.base_vec_env import VecEnvWrapper
-except ImportError:  # pragma: no cover - SB3 is a dependency of agents
-    VecEnvWrapper = object  # type: ignore[misc,assignment]
 
 
 class ResidualVecEnv(VecEnvWrapper):

@@ -142,7 +142,8 @@ def test_training_a_residual_policy_saves_its_bases_and_evaluates_on_them(tmp_pa
     from agents.evaluate import evaluate
 
     cfg = load_config("ppo", TRACK, str(ROOT / "agents" / "configs" / "ablations" / "ppo_residual.yml"))
-    assert parse_spec(cfg["residual"]) == {"scale": [0.0025, 0.01, 0.0005], "observe_base": True, "fit": parse_spec({})["fit"]}
+    assert parse_spec(cfg["residual"]) == {"scale": [0.0025, 0.01, 0.0005], "observe_base": True,
+                                           "fit": parse_spec({})["fit"]}
     train("ppo", timesteps=512, seed=0, out=str(tmp_path), train_trials=["L-1_t1", "L-2_t1"],
           eval_trials=["L-1_t3"], checkpoints=False, progress_bar=False, eval_freq=0, config_entry=cfg,
           overrides=dict(n_steps=64, batch_size=64, n_epochs=1), fit_cache=str(fit_cache), residual_fit=TINY_FIT)
@@ -158,7 +159,7 @@ def test_training_a_residual_policy_saves_its_bases_and_evaluates_on_them(tmp_pa
     tr = trials_by_id(["L-1_t3"])[0]
     row, ro = evaluate_one("ppo", pol.on_base(bases["L-1_t3"]), tr, 0, raw=True)
     assert row["return"] == res["rows"][0]["return"]
-    # the untrained-ish policy stays near its zero residual start: within its bound of the base (0.25 %, 1 %, 0.05 % of the range)
+    # the applied inputs stay within the residual's bound of the base (0.25 %, 1 %, 0.05 % of the range)
     width = np.array([2e-4, 1.0, 1.0])
     assert np.all(np.abs(ro["inputs"] - bases["L-1_t3"]) <= np.array([0.0025, 0.01, 0.0005]) * width + 1e-7)
     with pytest.raises(ValueError, match="residual policy with base actions for"):
