@@ -200,11 +200,12 @@ def test_compare_scores_a_residual_ppo_row_on_the_openloop_rows_fits(tmp_path):
 
 def test_residual_ablation_configs_differ_from_ppo_yml_only_where_they_say():
     """Each residual config is ppo.yml's TongueTrack-v1 entry with raw actions (no max_excitation), a zero
-    initial residual and its ``residual`` entry (``_lr``: and the learning rate): the ablation's only axes."""
+    initial residual and its ``residual`` entry (``_lr``: and the learning rate, ``_lowstd``: the initial
+    exploration noise): the ablation's only axes."""
     base = load_config("ppo", TRACK)
     want = {"ppo_residual": ([0.0025, 0.01, 0.0005], True), "ppo_residual_noobs": ([0.0025, 0.01, 0.0005], False),
             "ppo_residual_small": ([0.001, 0.005, 0.0002], True), "ppo_residual_s05": ([0.05] * 3, True),
-            "ppo_residual_lr": ([0.0025, 0.01, 0.0005], True)}
+            "ppo_residual_lr": ([0.0025, 0.01, 0.0005], True), "ppo_residual_lowstd": ([0.0025, 0.01, 0.0005], False)}
     for name, (scale, observe) in want.items():
         cfg = load_config("ppo", TRACK, str(ROOT / "agents" / "configs" / "ablations" / f"{name}.yml"))
         spec = parse_spec(cfg.pop("residual"))
@@ -212,4 +213,8 @@ def test_residual_ablation_configs_differ_from_ppo_yml_only_where_they_say():
         assert cfg.pop("callback") == [{"agents.callbacks.InitialAction": {"action": [0.0, 0.0, 0.0]}}], name
         lr = cfg.pop("learning_rate")
         assert lr == (0.0003 if name == "ppo_residual_lr" else base["learning_rate"]), name
-        assert cfg == {k: v for k, v in base.items() if k not in ("env_kwargs", "callback", "learning_rate")}, name
+        pk = cfg.pop("policy_kwargs")
+        assert pk == (base["policy_kwargs"].replace("log_std_init=-1.0", "log_std_init=-2.0")
+                      if name == "ppo_residual_lowstd" else base["policy_kwargs"]), name
+        assert cfg == {k: v for k, v in base.items()
+                       if k not in ("env_kwargs", "callback", "learning_rate", "policy_kwargs")}, name
