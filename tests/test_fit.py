@@ -268,12 +268,11 @@ def test_flip_check_rejects_a_strike_whose_tongue_stays_in():
 # the objective changes it); on L-2_t2 live scipy must reproduce the stored result when its
 # version is the stored one.
 #
-# Issue 12 item 1 asks for every trial; the default meets it on 3 of the 9 (docs/fitting.md has
-# the numbers). The other six are strict xfails: each still runs and checks the comparison, and
+# Issue 12 item 1 asks for every trial; the default meets it on 4 of the 9 (docs/fitting.md has
+# the numbers). The other five are strict xfails: each still runs and checks the comparison, and
 # the day the fit reaches scipy there the XPASS fails the suite, so this list must shrink then.
 _SCIPY_LIVE = "L-2_t2"
-_BELOW_SCIPY = {"L-1_t2": -0.00737, "L-1_t3": -0.01413, "L-2_t1": -0.00155, "L-2_t3": -0.00037, "L-3_t1": -0.00162,
-                "L-3_t2": -0.00004}
+_BELOW_SCIPY = {"L-1_t2": -0.00330, "L-2_t1": -0.00073, "L-2_t3": -0.00233, "L-3_t1": -0.00094, "L-3_t3": -0.00014}
 
 
 def _bench(name):

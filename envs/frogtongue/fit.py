@@ -77,15 +77,16 @@ def trial_family(trial: Trial) -> str:
 
 
 #: The default budget and settings of :func:`fit_trial` and ``frogtongue fit``: 3 restarts of a
-#: 32 × 15 best/1/bin differential evolution (F dithered in 0.5-1 per generation, CR 0.7, as
-#: scipy's), then the polish, 3,000 rollouts of JADE's current-to-pbest/1/bin on 8 members taken
-#: from a run's best, by successive halving: each of the 3 runs gets a first stage of 600
-#: rollouts (a fifth of the polish), the one that scores highest after it the remaining 1,200
-#: (4,536 rollouts in all; docs/fitting.md gives its run time and what it finds).
+#: 32 × 30 best/1/bin differential evolution (F dithered in 0.5-1 per generation, CR 0.7, as
+#: scipy's), then the polish, 1,560 rollouts of JADE's current-to-pbest/1/bin on 8 members taken
+#: from a run's best, by successive halving: each of the 3 runs gets a first stage of 296
+#: rollouts (0.19 of the polish), the one that scores highest after it the remaining 672
+#: (4,536 rollouts in all; docs/fitting.md gives its run time, what it finds and the other
+#: splits of the same budget measured).
 DEFAULT_RESTARTS = 3
 DEFAULT_POPULATION = 32
-DEFAULT_GENERATIONS = 15
-DEFAULT_POLISH_EVALUATIONS = 3000
+DEFAULT_GENERATIONS = 30
+DEFAULT_POLISH_EVALUATIONS = 1560
 DEFAULT_POLISH_MEMBERS = 8
 DEFAULT_STRATEGY = "best1bin"
 DEFAULT_MUTATION = (0.5, 1.0)
@@ -94,7 +95,7 @@ DEFAULT_POLISH_STRATEGY: Optional[str] = "currenttopbest1bin"
 DEFAULT_POLISH_RUNS = 3
 #: Each polished run's first stage, as a fraction of ``polish_evaluations`` (when
 #: ``polish_first_stage`` is not given).
-DEFAULT_POLISH_FIRST_STAGE_FRACTION = 0.2
+DEFAULT_POLISH_FIRST_STAGE_FRACTION = 0.19
 
 #: How each family's individuals are scaled from its base preset (``frogtongue::params``): the
 #: mouth plant with dynamic similarity (timing ∝ length), the 2001 model isometrically.
