@@ -62,6 +62,12 @@ mod f2_impl {
         pub fn select(mask: F2, a: F2, b: F2) -> Self {
             F2(unsafe { _mm_or_pd(_mm_and_pd(mask.0, a.0), _mm_andnot_pd(mask.0, b.0)) })
         }
+        /// Per lane `if x > 0 { x } else { 0 }` (`maxpd`): what `x.max(0.0)` gives (and compiles
+        /// to, `maxsd`) for every x, a NaN included (0); −0 gives +0 here.
+        #[inline(always)]
+        pub fn max_zero(self) -> Self {
+            F2(unsafe { _mm_max_pd(self.0, _mm_setzero_pd()) })
+        }
         #[inline(always)]
         pub(crate) fn raw(self) -> __m128d {
             self.0
@@ -132,6 +138,10 @@ mod f2_impl {
                 let m = mask.0[i].to_bits();
                 (a.0[i].to_bits() & m) | (b.0[i].to_bits() & !m)
             }))
+        }
+        #[inline(always)]
+        pub fn max_zero(self) -> Self {
+            F2(self.0.map(|x| x.max(0.0)))
         }
         #[inline(always)]
         pub(crate) fn to_bits(self) -> [u64; 2] {

@@ -27,6 +27,7 @@
 use nalgebra::Vector2;
 
 use crate::chain::{cross, perp, Kinematics};
+use crate::linalg::F2;
 use crate::params::{BoneParams, ContactParams, PlantParams};
 
 /// An edge of a counter-clockwise polygon.
@@ -71,6 +72,9 @@ pub struct Bone {
     pub(crate) pairs: Vec<(usize, bool)>,
     /// The joints whose positions its capsules use: (first, last), first > last without any.
     pub(crate) joints: (usize, usize),
+    /// Per segment i, the weight w_i of its orientation's chord in the bound of how far those
+    /// joints can have moved in the bone's frame (see [`Snapshot::moved`]).
+    bound_weight_m: Vec<f64>,
 }
 
 impl Bone {
@@ -116,7 +120,34 @@ impl Bone {
             (Some(f), Some(l)) => (f.0, l.0 + 1),
             _ => (1, 0),
         };
-        Self { name: p.name.clone(), body, outline_m: pts, edges, corners, bbox_min, bbox_max, pairs, joints }
+        // Joint j of a rigid chain is p_j = Σ_{i<j} L_i·e_i (e_i = (cos, sin) of segment i's
+        // angle, p_0 the fixed jaw joint); in the frame of body b (segment b − 1's, origin
+        // p_{b−1}) it is Σ_{i=b−1}^{j−1} L_i·R_{b−1}ᵀe_i, whose i = b − 1 term is constant. A
+        // change of e_i by the chord h_i moves R_{b−1}ᵀe_i by at most h_i + h_{b−1}, so every
+        // joint j ≤ J moves at most Σ_{i=b}^{J−1} L_i·(h_i + h_{b−1}) (on the head, b = 0:
+        // Σ_{i<J} L_i·h_i): the weights of the h_i.
+        let mut bound_weight_m = vec![0.0; plant.segments.len()];
+        if joints.0 <= joints.1 {
+            for i in body..joints.1 {
+                let l = plant.segments[i].length_m;
+                bound_weight_m[i] += l;
+                if body > 0 {
+                    bound_weight_m[body - 1] += l;
+                }
+            }
+        }
+        Self {
+            name: p.name.clone(),
+            body,
+            outline_m: pts,
+            edges,
+            corners,
+            bbox_min,
+            bbox_max,
+            pairs,
+            joints,
+            bound_weight_m,
+        }
     }
 
     /// Most contacts this bone can have at once (every feature of every paired capsule).
@@ -158,10 +189,27 @@ enum Power {
 impl Power {
     #[inline(always)]
     fn of(self, d: f64) -> f64 {
-        // The default exponent first, without a jump table.
-        if self == Power::ThreeHalves {
-            return d * d.sqrt();
+        // The default exponent inline (one compare); the others out of line, so that the
+        // match does not become a jump table in the hot path.
+        if let Power::ThreeHalves = self {
+            d * d.sqrt()
+        } else {
+            self.of_other(d)
         }
+    }
+
+    /// [`Power::of`] of each lane (the same operations lane-wise).
+    #[inline(always)]
+    fn of2(self, d: F2) -> F2 {
+        if let Power::ThreeHalves = self {
+            d * d.sqrt()
+        } else {
+            F2::new(self.of_other(d.lo()), self.of_other(d.hi()))
+        }
+    }
+
+    #[inline(never)]
+    fn of_other(self, d: f64) -> f64 {
         match self {
             Power::One => d,
             Power::ThreeHalves => d * d.sqrt(),
@@ -223,6 +271,21 @@ impl ContactLaw {
     #[inline(always)]
     pub fn friction_force_n(&self, fnorm: f64, vt: f64) -> f64 {
         self.neg_friction * fnorm * vt / (vt * vt + self.friction_velocity2).sqrt()
+    }
+
+    /// [`ContactLaw::normal_force_n`] of two contacts at once (the same operations lane-wise,
+    /// so the same bits).
+    #[inline(always)]
+    fn normal_force_n2(&self, d: F2, d_rate: F2) -> F2 {
+        F2::splat(self.stiffness)
+            * self.power.of2(d)
+            * (F2::splat(1.0) + F2::splat(self.damping_3_2) * d_rate).max_zero()
+    }
+
+    /// [`ContactLaw::friction_force_n`] of two contacts at once (lane-wise, the same bits).
+    #[inline(always)]
+    fn friction_force_n2(&self, fnorm: F2, vt: F2) -> F2 {
+        F2::splat(self.neg_friction) * fnorm * vt / (vt * vt + F2::splat(self.friction_velocity2)).sqrt()
     }
 
     /// Elastic energy stored at depth `d`: k·δⁿ⁺¹/(n + 1).
@@ -381,34 +444,36 @@ impl Bone {
 }
 
 /// A contact feature that a rebuild of a bone's feature list found within reach of a capsule,
-/// with the bone geometry its test reads copied in (the hot path touches no other table).
+/// with the bone geometry its test reads and the capsule's radius at the rebuild copied in (the
+/// hot path touches no other table; a rigid capsule's radius is a constant, and a soft one's
+/// list is rebuilt at every evaluation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Feature {
-    /// The capsule endpoint at joint `joint` of segment `seg`'s capsule against an edge (from
-    /// `a`, unit direction `t`, length `len`, outward normal `n`).
-    EndEdge { seg: u16, joint: u16, a: Vector2<f64>, t: Vector2<f64>, n: Vector2<f64>, len: f64 },
+    /// The capsule endpoint at joint `joint` of segment `seg`'s capsule (radius `r`) against an
+    /// edge (from `a`, unit direction `t`, length `len`, outward normal `n`).
+    EndEdge { seg: u16, joint: u16, r: f64, a: Vector2<f64>, t: Vector2<f64>, n: Vector2<f64>, len: f64 },
     /// A convex corner `v` (incoming and outgoing edge directions `t_in`, `t_out`) against the
-    /// axis of segment `seg`'s capsule.
-    Corner { seg: u16, v: Vector2<f64>, t_in: Vector2<f64>, t_out: Vector2<f64> },
+    /// axis of segment `seg`'s capsule (radius `r`).
+    Corner { seg: u16, r: f64, v: Vector2<f64>, t_in: Vector2<f64>, t_out: Vector2<f64> },
 }
 
 impl Feature {
-    fn end_edge(seg: usize, joint: usize, e: &Edge) -> Self {
-        Feature::EndEdge { seg: seg as u16, joint: joint as u16, a: e.a, t: e.t, n: e.n, len: e.len }
+    fn end_edge(seg: usize, joint: usize, r: f64, e: &Edge) -> Self {
+        Feature::EndEdge { seg: seg as u16, joint: joint as u16, r, a: e.a, t: e.t, n: e.n, len: e.len }
     }
 
-    fn corner(seg: usize, c: &Corner) -> Self {
-        Feature::Corner { seg: seg as u16, v: c.v, t_in: c.t_in, t_out: c.t_out }
+    fn corner(seg: usize, r: f64, c: &Corner) -> Self {
+        Feature::Corner { seg: seg as u16, r, v: c.v, t_in: c.t_in, t_out: c.t_out }
     }
 
-    /// The contact of this feature against a capsule of radius `r` on the joints `pts` (bone
-    /// frame): the contact point on the bone and the normal out of it (bone frame), and the
-    /// depth; None when it does not touch.
+    /// The contact of this feature against its capsule on the joints `pts` (bone frame): the
+    /// contact point on the bone and the normal out of it (bone frame), and the depth; None
+    /// when it does not touch.
     #[inline(always)]
-    fn touch(&self, pts: &[Vector2<f64>], r: f64) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
+    fn touch(&self, pts: &[Vector2<f64>]) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
         match *self {
-            Feature::EndEdge { joint, a, t, n, len, .. } => end_edge_touch(pts[joint as usize], a, t, n, len, r),
-            Feature::Corner { seg, v, t_in, t_out } => {
+            Feature::EndEdge { joint, r, a, t, n, len, .. } => end_edge_touch(pts[joint as usize], a, t, n, len, r),
+            Feature::Corner { seg, r, v, t_in, t_out } => {
                 let seg = seg as usize;
                 corner_touch(pts[seg], pts[seg + 1], v, t_in, t_out, r)
             }
@@ -421,6 +486,29 @@ impl Feature {
             Feature::EndEdge { seg, .. } | Feature::Corner { seg, .. } => seg as usize,
         }
     }
+
+    #[inline(always)]
+    fn radius_m(&self) -> f64 {
+        match *self {
+            Feature::EndEdge { r, .. } | Feature::Corner { r, .. } => r,
+        }
+    }
+}
+
+/// A touching feature found by the first pass of [`Mouth::apply`], in world coordinates: its
+/// force is evaluated by the second pass, in the same order.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Hit {
+    bone: u32,
+    /// The bone's body (the first joint between it and the capsule).
+    body: u32,
+    seg: u32,
+    /// Contact point on the bone surface and the unit normal out of the bone.
+    c: Vector2<f64>,
+    n: Vector2<f64>,
+    depth_m: f64,
+    /// The capsule's radius (its feature's).
+    r: f64,
 }
 
 /// One bone's feature list and how far the tongue may move before it must be rebuilt.
@@ -452,20 +540,22 @@ pub struct ContactScratch {
     snapshot: Snapshot,
     /// Per bone: the bound of [`Snapshot::moved`] (scratch).
     moved_m: Vec<f64>,
+    /// Per segment: the chord of its orientation's change since the snapshot (scratch).
+    chord: Vec<f64>,
     /// Σ_{r<j} u_r and Σ_{r<j} u_r·p_r for j = 0..=n (scratch: the contact velocities).
     rate_sum: Vec<f64>,
     moment_sum_m: Vec<Vector2<f64>>,
+    /// The touching features of the evaluation (scratch: one entry per possible contact).
+    hits: Vec<Hit>,
 }
 
 /// Where the tongue was when every bone's list was last checked exactly (the cheap first check
 /// of [`Mouth::apply`]).
 #[derive(Debug, Clone, Default)]
 struct Snapshot {
-    /// Joint positions (world) then.
-    joint_m: Vec<Vector2<f64>>,
-    /// Per bone: its body's orientation (cos, sin) and origin then, and how far its joints were
-    /// from that origin.
-    frame: Vec<(f64, f64, Vector2<f64>, f64)>,
+    /// Per segment: the cosine and sine of its angle then.
+    cos: Vec<f64>,
+    sin: Vec<f64>,
     /// Per bone: how far (in its frame) its joints may still move from here before its list
     /// could miss a feature; −∞ = no snapshot.
     slack_m: Vec<f64>,
@@ -475,41 +565,33 @@ struct Snapshot {
 
 impl Snapshot {
     /// Take the snapshot at `k`, after every bone's list was checked there.
-    fn take(&mut self, k: &Kinematics, bones: &[Bone], quiet: bool) {
+    fn take(&mut self, k: &Kinematics, quiet: bool) {
         self.quiet = quiet;
-        let n1 = self.joint_m.len();
-        self.joint_m.copy_from_slice(&k.joint_m[..n1]);
-        for (f, bone) in self.frame.iter_mut().zip(bones) {
-            let frame = Frame::of(k, bone.body);
-            let (lo, hi) = bone.joints;
-            let far = k.joint_m[lo..=hi.max(lo).min(n1 - 1)].iter().map(|p| (p - frame.o).norm()).fold(0.0, f64::max);
-            *f = (frame.c, frame.s, frame.o, far);
-        }
+        let n = self.cos.len();
+        self.cos.copy_from_slice(&k.cos[..n]);
+        self.sin.copy_from_slice(&k.sin[..n]);
     }
 
     /// How far each bone's joints have at most moved, in its frame, since the snapshot, into
-    /// `bound` (NaN for a NaN state): in the head frame that is a joint's own displacement; in
-    /// a moving body's frame, p_l = Rᵀ(p − o), it is at most |Δp| + |Δo| + |ΔR|·|p − o|, with
-    /// |ΔR| the chord between the orientations (bounded by |Δcos| + |Δsin|).
+    /// `bound` (NaN for a NaN state): Σ_i w_i·h_i with the bone's weights w_i (see
+    /// [`Bone::new`]) and h_i the chord between segment i's orientations (cos, sin) now and
+    /// then (rigid segments: the soft ones take the full scan). The positions' own rounding
+    /// (~1e-17 m) is far inside the reach's allowance (1e-12 m).
     #[inline(always)]
-    fn moved(&self, n: usize, k: &Kinematics, bones: &[Bone], bound: &mut [f64]) {
-        // The largest squared displacement, and their sum (only to carry a NaN).
-        let (mut moved2, mut sum2): (f64, f64) = (0.0, 0.0);
-        let (now, then) = (&k.joint_m[..n + 1], &self.joint_m[..n + 1]);
-        // Joint 0 (the jaw joint) is the fixed origin.
-        for j in 1..n + 1 {
-            let d2 = (now[j] - then[j]).norm_squared();
-            moved2 = moved2.max(d2);
-            sum2 += d2;
+    fn moved(&self, n: usize, k: &Kinematics, bones: &[Bone], chord: &mut [f64], bound: &mut [f64]) {
+        let (cos, sin, chord) = (&k.cos[..n], &k.sin[..n], &mut chord[..n]);
+        let (cos0, sin0) = (&self.cos[..n], &self.sin[..n]);
+        for i in 0..n {
+            let (dc, ds) = (cos[i] - cos0[i], sin[i] - sin0[i]);
+            chord[i] = (dc * dc + ds * ds).sqrt();
         }
-        let moved = if sum2.is_nan() { f64::NAN } else { moved2.sqrt() };
-        for ((b, &(c, s, o, far)), bone) in bound.iter_mut().zip(&self.frame).zip(bones) {
-            *b = if bone.body == 0 {
-                moved
-            } else {
-                let f = Frame::of(k, bone.body);
-                moved + (f.o - o).abs().sum() + ((f.c - c).abs() + (f.s - s).abs()) * far
-            };
+        for (b, bone) in bound.iter_mut().zip(bones) {
+            let w = &bone.bound_weight_m[..n];
+            let mut sum = 0.0;
+            for i in 0..n {
+                sum += w[i] * chord[i];
+            }
+            *b = sum;
         }
     }
 }
@@ -532,6 +614,17 @@ impl Frame {
         }
     }
 
+    /// [`Frame::of`] from the kinematics' joint positions, cosines and sines sliced once (the
+    /// hot loops' form: no per-call reload of the vectors).
+    #[inline(always)]
+    pub(crate) fn of_slices(joint: &[Vector2<f64>], cos: &[f64], sin: &[f64], body: usize) -> Self {
+        if body == 0 {
+            Self { o: Vector2::zeros(), c: 1.0, s: 0.0 }
+        } else {
+            Self { o: joint[body - 1], c: cos[body - 1], s: sin[body - 1] }
+        }
+    }
+
     /// World → body frame: p_l = Rᵀ (p − o).
     #[inline(always)]
     pub(crate) fn to_local(self, p: Vector2<f64>) -> Vector2<f64> {
@@ -543,6 +636,34 @@ impl Frame {
     #[inline(always)]
     pub(crate) fn rotate(self, v: Vector2<f64>) -> Vector2<f64> {
         Vector2::new(self.c * v.x - self.s * v.y, self.s * v.x + self.c * v.y)
+    }
+}
+
+/// A set of joints `j0..j1` that a contact force acts on, tested one joint at a time: a bit
+/// mask for the first 64 joints (one bit test each), the range itself beyond.
+#[derive(Clone, Copy)]
+struct Joints {
+    mask: u64,
+    j0: usize,
+    j1: usize,
+}
+
+impl Joints {
+    const NONE: Joints = Joints { mask: 0, j0: 0, j1: 0 };
+
+    #[inline(always)]
+    fn between(j0: usize, j1: usize) -> Self {
+        let below = |j: usize| if j >= 64 { u64::MAX } else { (1u64 << j) - 1 };
+        Joints { mask: below(j1) & !below(j0), j0, j1 }
+    }
+
+    #[inline(always)]
+    fn has(self, r: usize) -> bool {
+        if r < 64 {
+            self.mask >> r & 1 != 0
+        } else {
+            r >= self.j0 && r < self.j1
+        }
     }
 }
 
@@ -601,8 +722,8 @@ impl Mouth {
                 })
                 .collect(),
             snapshot: Snapshot {
-                joint_m: vec![Vector2::zeros(); n + 1],
-                frame: vec![(1.0, 0.0, Vector2::zeros(), 0.0); self.bones.len()],
+                cos: vec![1.0; n],
+                sin: vec![0.0; n],
                 // A bone that no capsule can touch never needs a check (+∞); the others start
                 // unchecked (−∞).
                 slack_m: self
@@ -613,8 +734,10 @@ impl Mouth {
                 quiet: false,
             },
             moved_m: vec![0.0; self.bones.len()],
+            chord: vec![0.0; n],
             rate_sum: vec![0.0; n + 1],
             moment_sum_m: vec![Vector2::zeros(); n + 1],
+            hits: vec![Hit::default(); self.max_contacts],
         }
     }
 
@@ -684,8 +807,10 @@ impl Mouth {
             cache,
             snapshot,
             moved_m,
+            chord,
             rate_sum,
             moment_sum_m,
+            hits,
         } = cs;
         if RECORD {
             points.clear();
@@ -695,7 +820,7 @@ impl Mouth {
         }
         // Soft segments thin as they stretch: their radius changes, so they take the full scan.
         if !SOFT {
-            snapshot.moved(n, k, &self.bones, moved_m);
+            snapshot.moved(n, k, &self.bones, chord, moved_m);
             // The quiet path: no bone had a feature near at the snapshot, and none can have
             // come near one since.
             if snapshot.quiet && moved_m.iter().zip(&snapshot.slack_m).all(|(m, s)| m < s) {
@@ -705,10 +830,11 @@ impl Mouth {
         // Loops below run over every joint (a trip count the compiler knows where n is a
         // constant), skipping those a bone or contact does not involve.
         let joint = &k.joint_m[..n + 1];
+        let (cos, sin) = (&k.cos[..n], &k.sin[..n]);
         let (u, gen_force) = (&u[..n], &mut gen_force[..n]);
         let (rate_sum, moment_sum_m) = (&mut rate_sum[..n + 1], &mut moment_sum_m[..n + 1]);
-        // The sums Σ_{r<j} u_r and Σ_{r<j} u_r·p_r, formed at the first contact.
-        let mut sums = false;
+        // Touching features found so far (the first entries of `hits`).
+        let mut n_hits = 0;
         // Whether a bone's list was checked exactly here (then the snapshot moves here).
         let mut retake = false;
         let bones = self.bones.iter().zip(cache.iter_mut()).zip(moved_m.iter_mut().zip(snapshot.slack_m.iter_mut()));
@@ -720,7 +846,7 @@ impl Mouth {
             // A bone on the head (the ground body) has the world's frame: its joints need no
             // transform, and its contacts are already in world coordinates.
             let ground = bone.body == 0;
-            let frame = Frame::of(k, bone.body);
+            let frame = Frame::of_slices(joint, cos, sin, bone.body);
             // The cheap check first: the snapshot's bound against the slack the list had there
             // (strict, and false for NaN); else the exact check in the bone's frame.
             let cheap = !SOFT && *bound < *slack;
@@ -768,73 +894,121 @@ impl Mouth {
                 *bound = 0.0;
                 retake = true;
             }
+            // First pass: which listed features touch, in world coordinates (their forces are
+            // evaluated below, in the same order, so they are summed in the same order).
             for f in &fc.features {
-                let seg = f.seg();
-                let Some((c_l, n_l, depth)) = f.touch(pts, self.capsule_radius_m(k, seg)) else {
+                let Some((c_l, n_l, depth)) = f.touch(pts) else {
                     continue;
                 };
-                let (cw, nw) = if ground { (c_l, n_l) } else { (frame.rotate(c_l) + frame.o, frame.rotate(n_l)) };
-                // Velocity of c as a point of the capsule's segment relative to the bone.
-                // v = Σ_r u_r·perp(c − p_r) over the joints r between the bone's body and the
-                // segment (those that move one relative to the other), as differences of the
-                // sums from the jaw joint: Σ_{r<j1} − Σ_{r<j0}.
-                if !sums {
-                    let (mut w, mut m) = (0.0, Vector2::zeros());
+                let (c, nw) = if ground { (c_l, n_l) } else { (frame.rotate(c_l) + frame.o, frame.rotate(n_l)) };
+                let (body, seg) = (bone.body as u32, f.seg() as u32);
+                hits[n_hits] = Hit { bone: bi as u32, body, seg, c, n: nw, depth_m: depth, r: f.radius_m() };
+                n_hits += 1;
+            }
+        }
+        // Second pass: the touching features' forces.
+        if n_hits > 0 {
+            // Velocity of c as a point of the capsule's segment relative to the bone:
+            // v = Σ_r u_r·perp(c − p_r) over the joints r between the bone's body and the segment
+            // (those that move one relative to the other), as differences of the sums from the
+            // jaw joint: Σ_{r<j1} − Σ_{r<j0}.
+            let (mut w, mut m) = (0.0, Vector2::zeros());
+            for r in 0..n {
+                rate_sum[r] = w;
+                moment_sum_m[r] = m;
+                w += u[r];
+                // Joint 0 is the origin: its term is zero.
+                if r > 0 {
+                    m += joint[r] * u[r];
+                }
+            }
+            rate_sum[n] = w;
+            moment_sum_m[n] = m;
+            let hits = &hits[..n_hits];
+            if !SOFT && !RECORD {
+                // The equations of motion's path: two contacts at a time, one per F2 lane, with
+                // each lane's operations those of the scalar path below (so the same bits); a
+                // lone last contact fills both lanes and only its first counts.
+                let minus = F2::splat(-0.0);
+                for pair in hits.chunks(2) {
+                    let (a, b) = (&pair[0], &pair[pair.len() - 1]);
+                    let (a0, a1) = (a.body as usize, a.seg as usize + 1);
+                    let (b0, b1) = (b.body as usize, b.seg as usize + 1);
+                    let w = F2::new(rate_sum[a1] - rate_sum[a0], rate_sum[b1] - rate_sum[b0]);
+                    let (ma, mb) = (moment_sum_m[a1] - moment_sum_m[a0], moment_sum_m[b1] - moment_sum_m[b0]);
+                    let (cx, cy) = (F2::new(a.c.x, b.c.x), F2::new(a.c.y, b.c.y));
+                    let (nx, ny) = (F2::new(a.n.x, b.n.x), F2::new(a.n.y, b.n.y));
+                    // v_rel = perp(c·w − m) = (−(c_y·w − m_y), c_x·w − m_x).
+                    let vx = (cy * w - F2::new(ma.y, mb.y)).flip_sign(minus);
+                    let vy = cx * w - F2::new(ma.x, mb.x);
+                    let depth_rate = (nx * vx + ny * vy).flip_sign(minus);
+                    let fnorm = self.law.normal_force_n2(F2::new(a.depth_m, b.depth_m), depth_rate);
+                    // The tangent perp(n) = (−n_y, n_x).
+                    let (tx, ty) = (ny.flip_sign(minus), nx);
+                    let ft = self.law.friction_force_n2(fnorm, tx * vx + ty * vy);
+                    let (fx, fy) = (nx * fnorm + tx * ft, ny * fnorm + ty * ft);
+                    // The joints each lane's force acts on, as bit masks (the loop below tests
+                    // one bit per joint; a lone last contact's second lane acts on none).
+                    let (in_a, in_b) = (Joints::between(a0, a1), Joints::between(b0, b1));
+                    let in_b = if pair.len() == 2 { in_b } else { Joints::NONE };
                     for r in 0..n {
-                        rate_sum[r] = w;
-                        moment_sum_m[r] = m;
-                        w += u[r];
-                        // Joint 0 is the origin: its term is zero.
-                        if r > 0 {
-                            m += joint[r] * u[r];
+                        // cross(c − p_r, f).
+                        let q = (cx - F2::splat(joint[r].x)) * fy - (cy - F2::splat(joint[r].y)) * fx;
+                        if in_a.has(r) {
+                            gen_force[r] += q.lo();
+                        }
+                        if in_b.has(r) {
+                            gen_force[r] += q.hi();
                         }
                     }
-                    rate_sum[n] = w;
-                    moment_sum_m[n] = m;
-                    sums = true;
                 }
-                let (j0, j1) = (bone.body, seg + 1);
-                let mut v_rel = perp(cw * (rate_sum[j1] - rate_sum[j0]) - (moment_sum_m[j1] - moment_sum_m[j0]));
-                let mut depth_rate = -nw.dot(&v_rel);
-                if SOFT {
-                    // Length rates move the capsule's material point too (the bone rides on a
-                    // rigid body proximal to every soft segment: validated). The material point
-                    // is on the capsule's axis, r − δ from c along n.
-                    let r = self.capsule_radius_m(k, seg);
-                    v_rel += k.axial_point_velocity(seg, cw + nw * (r - depth));
-                    depth_rate = -nw.dot(&v_rel);
-                    // The thinning radius r/√λ changes the depth at ṙ = −r·v/(2ℓ).
-                    depth_rate -= r * k.length_rate_m_s[seg] / (2.0 * k.length_m[seg]);
-                }
-                let fnorm = self.law.normal_force_n(depth, depth_rate);
-                let tw = perp(nw);
-                let vt = tw.dot(&v_rel);
-                let ft = self.law.friction_force_n(fnorm, vt);
-                let f = nw * fnorm + tw * ft;
-                if RECORD {
-                    let gc = &mut generalized_force_n_m[..n];
-                    for r in 0..n {
-                        if r >= j0 && r < j1 {
-                            let q = cross(cw - joint[r], f);
-                            gen_force[r] += q;
-                            gc[r] += q;
-                        }
+            } else {
+                for h in hits.iter() {
+                    let (cw, nw, depth, seg) = (h.c, h.n, h.depth_m, h.seg as usize);
+                    let (j0, j1) = (h.body as usize, seg + 1);
+                    let mut v_rel = perp(cw * (rate_sum[j1] - rate_sum[j0]) - (moment_sum_m[j1] - moment_sum_m[j0]));
+                    let mut depth_rate = -nw.dot(&v_rel);
+                    if SOFT {
+                        // Length rates move the capsule's material point too (the bone rides on a
+                        // rigid body proximal to every soft segment: validated). The material point
+                        // is on the capsule's axis, r − δ from c along n.
+                        let r = h.r;
+                        v_rel += k.axial_point_velocity(seg, cw + nw * (r - depth));
+                        depth_rate = -nw.dot(&v_rel);
+                        // The thinning radius r/√λ changes the depth at ṙ = −r·v/(2ℓ).
+                        depth_rate -= r * k.length_rate_m_s[seg] / (2.0 * k.length_m[seg]);
                     }
-                    bone_force_n[bi] += fnorm;
-                    bone_depth_m[bi] = bone_depth_m[bi].max(depth);
-                    points.push(ContactPoint {
-                        bone: bi,
-                        segment: seg,
-                        point_m: cw,
-                        normal: nw,
-                        depth_m: depth,
-                        normal_force_n: fnorm,
-                        friction_force_n: ft,
-                    });
-                } else {
-                    for r in 0..n {
-                        if r >= j0 && r < j1 {
-                            gen_force[r] += cross(cw - joint[r], f);
+                    let fnorm = self.law.normal_force_n(depth, depth_rate);
+                    let tw = perp(nw);
+                    let vt = tw.dot(&v_rel);
+                    let ft = self.law.friction_force_n(fnorm, vt);
+                    let f = nw * fnorm + tw * ft;
+                    if RECORD {
+                        let bi = h.bone as usize;
+                        let gc = &mut generalized_force_n_m[..n];
+                        for r in 0..n {
+                            if r >= j0 && r < j1 {
+                                let q = cross(cw - joint[r], f);
+                                gen_force[r] += q;
+                                gc[r] += q;
+                            }
+                        }
+                        bone_force_n[bi] += fnorm;
+                        bone_depth_m[bi] = bone_depth_m[bi].max(depth);
+                        points.push(ContactPoint {
+                            bone: bi,
+                            segment: seg,
+                            point_m: cw,
+                            normal: nw,
+                            depth_m: depth,
+                            normal_force_n: fnorm,
+                            friction_force_n: ft,
+                        });
+                    } else {
+                        for r in 0..n {
+                            if r >= j0 && r < j1 {
+                                gen_force[r] += cross(cw - joint[r], f);
+                            }
                         }
                     }
                 }
@@ -845,7 +1019,7 @@ impl Mouth {
             for (s, b) in snapshot.slack_m.iter_mut().zip(moved_m.iter()) {
                 *s -= *b;
             }
-            snapshot.take(k, &self.bones, cache.iter().all(|fc| fc.features.is_empty()));
+            snapshot.take(k, cache.iter().all(|fc| fc.features.is_empty()));
         }
     }
 
@@ -874,9 +1048,13 @@ impl Mouth {
             |near| {
                 features.push(match near {
                     Near::EndEdge { pair, joint, edge } => {
-                        Feature::end_edge(bone.pairs[pair].0, joint, &bone.edges[edge])
+                        let seg = bone.pairs[pair].0;
+                        Feature::end_edge(seg, joint, self.capsule_radius_m(k, seg), &bone.edges[edge])
                     }
-                    Near::Corner { pair, corner } => Feature::corner(bone.pairs[pair].0, &bone.corners[corner]),
+                    Near::Corner { pair, corner } => {
+                        let seg = bone.pairs[pair].0;
+                        Feature::corner(seg, self.capsule_radius_m(k, seg), &bone.corners[corner])
+                    }
                 })
             },
         );
