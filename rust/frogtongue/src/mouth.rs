@@ -466,16 +466,24 @@ impl Feature {
         Feature::Corner { seg: seg as u16, r, v: c.v, t_in: c.t_in, t_out: c.t_out }
     }
 
-    /// The contact of this feature against its capsule on the joints `pts` (bone frame): the
+    /// The contact of this feature against its capsule, from the world joint positions
+    /// `joint`, each joint it reads moved into the bone's frame `frame` here (the same values
+    /// as the exact check's) unless the bone is on the head (`ground`: the world's frame): the
     /// contact point on the bone and the normal out of it (bone frame), and the depth; None
     /// when it does not touch.
     #[inline(always)]
-    fn touch(&self, pts: &[Vector2<f64>]) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
+    fn touch_in(
+        &self,
+        joint: &[Vector2<f64>],
+        frame: Frame,
+        ground: bool,
+    ) -> Option<(Vector2<f64>, Vector2<f64>, f64)> {
+        let at = |j: usize| if ground { joint[j] } else { frame.to_local(joint[j]) };
         match *self {
-            Feature::EndEdge { joint, r, a, t, n, len, .. } => end_edge_touch(pts[joint as usize], a, t, n, len, r),
+            Feature::EndEdge { joint, r, a, t, n, len, .. } => end_edge_touch(at(joint as usize), a, t, n, len, r),
             Feature::Corner { seg, r, v, t_in, t_out } => {
                 let seg = seg as usize;
-                corner_touch(pts[seg], pts[seg + 1], v, t_in, t_out, r)
+                corner_touch(at(seg), at(seg + 1), v, t_in, t_out, r)
             }
         }
     }
@@ -522,6 +530,11 @@ struct FeatureCache {
     reach_m: f64,
     /// Joint positions in the bone's frame when the list was built.
     built_m: Vec<Vector2<f64>>,
+    /// How far (in the bone's frame) its joints may still move from the snapshot before the
+    /// list could miss a feature; −∞ = no snapshot.
+    slack_m: f64,
+    /// The bound of [`Snapshot::moved`] (scratch).
+    bound_m: f64,
 }
 
 /// Per-evaluation contact results (preallocated; pushing never reallocates), and the bones'
@@ -538,8 +551,6 @@ pub struct ContactScratch {
     local_m: Vec<Vector2<f64>>,
     cache: Vec<FeatureCache>,
     snapshot: Snapshot,
-    /// Per bone: the bound of [`Snapshot::moved`] (scratch).
-    moved_m: Vec<f64>,
     /// Per segment: the chord of its orientation's change since the snapshot (scratch).
     chord: Vec<f64>,
     /// Σ_{r<j} u_r and Σ_{r<j} u_r·p_r for j = 0..=n (scratch: the contact velocities).
@@ -556,10 +567,7 @@ struct Snapshot {
     /// Per segment: the cosine and sine of its angle then.
     cos: Vec<f64>,
     sin: Vec<f64>,
-    /// Per bone: how far (in its frame) its joints may still move from here before its list
-    /// could miss a feature; −∞ = no snapshot.
-    slack_m: Vec<f64>,
-    /// Whether every list was empty then.
+    /// Whether every list was empty then (each bone's slack is in its [`FeatureCache`]).
     quiet: bool,
 }
 
@@ -573,25 +581,25 @@ impl Snapshot {
     }
 
     /// How far each bone's joints have at most moved, in its frame, since the snapshot, into
-    /// `bound` (NaN for a NaN state): Σ_i w_i·h_i with the bone's weights w_i (see
+    /// its list's `bound_m` (NaN for a NaN state): Σ_i w_i·h_i with the bone's weights w_i (see
     /// [`Bone::new`]) and h_i the chord between segment i's orientations (cos, sin) now and
     /// then (rigid segments: the soft ones take the full scan). The positions' own rounding
     /// (~1e-17 m) is far inside the reach's allowance (1e-12 m).
     #[inline(always)]
-    fn moved(&self, n: usize, k: &Kinematics, bones: &[Bone], chord: &mut [f64], bound: &mut [f64]) {
+    fn moved(&self, n: usize, k: &Kinematics, bones: &[Bone], chord: &mut [f64], lists: &mut [FeatureCache]) {
         let (cos, sin, chord) = (&k.cos[..n], &k.sin[..n], &mut chord[..n]);
         let (cos0, sin0) = (&self.cos[..n], &self.sin[..n]);
         for i in 0..n {
             let (dc, ds) = (cos[i] - cos0[i], sin[i] - sin0[i]);
             chord[i] = (dc * dc + ds * ds).sqrt();
         }
-        for (b, bone) in bound.iter_mut().zip(bones) {
+        for (fc, bone) in lists.iter_mut().zip(bones) {
             let w = &bone.bound_weight_m[..n];
             let mut sum = 0.0;
             for i in 0..n {
                 sum += w[i] * chord[i];
             }
-            *b = sum;
+            fc.bound_m = sum;
         }
     }
 }
@@ -719,21 +727,13 @@ impl Mouth {
                     features: Vec::with_capacity(b.max_features()),
                     reach_m: f64::NEG_INFINITY,
                     built_m: vec![Vector2::zeros(); n + 1],
+                    // A bone that no capsule can touch never needs a check (+∞); the others
+                    // start unchecked (−∞).
+                    slack_m: if b.joints.0 > b.joints.1 { f64::INFINITY } else { f64::NEG_INFINITY },
+                    bound_m: 0.0,
                 })
                 .collect(),
-            snapshot: Snapshot {
-                cos: vec![1.0; n],
-                sin: vec![0.0; n],
-                // A bone that no capsule can touch never needs a check (+∞); the others start
-                // unchecked (−∞).
-                slack_m: self
-                    .bones
-                    .iter()
-                    .map(|b| if b.joints.0 > b.joints.1 { f64::INFINITY } else { f64::NEG_INFINITY })
-                    .collect(),
-                quiet: false,
-            },
-            moved_m: vec![0.0; self.bones.len()],
+            snapshot: Snapshot { cos: vec![1.0; n], sin: vec![0.0; n], quiet: false },
             chord: vec![0.0; n],
             rate_sum: vec![0.0; n + 1],
             moment_sum_m: vec![Vector2::zeros(); n + 1],
@@ -806,7 +806,6 @@ impl Mouth {
             local_m,
             cache,
             snapshot,
-            moved_m,
             chord,
             rate_sum,
             moment_sum_m,
@@ -820,10 +819,10 @@ impl Mouth {
         }
         // Soft segments thin as they stretch: their radius changes, so they take the full scan.
         if !SOFT {
-            snapshot.moved(n, k, &self.bones, chord, moved_m);
+            snapshot.moved(n, k, &self.bones, chord, cache);
             // The quiet path: no bone had a feature near at the snapshot, and none can have
             // come near one since.
-            if snapshot.quiet && moved_m.iter().zip(&snapshot.slack_m).all(|(m, s)| m < s) {
+            if snapshot.quiet && cache.iter().all(|fc| fc.bound_m < fc.slack_m) {
                 return;
             }
         }
@@ -837,8 +836,7 @@ impl Mouth {
         let mut n_hits = 0;
         // Whether a bone's list was checked exactly here (then the snapshot moves here).
         let mut retake = false;
-        let bones = self.bones.iter().zip(cache.iter_mut()).zip(moved_m.iter_mut().zip(snapshot.slack_m.iter_mut()));
-        for (bi, ((bone, fc), (bound, slack))) in bones.enumerate() {
+        for (bi, (bone, fc)) in self.bones.iter().zip(cache.iter_mut()).enumerate() {
             let (j_lo, j_hi) = bone.joints;
             if j_lo > j_hi {
                 continue;
@@ -849,26 +847,14 @@ impl Mouth {
             let frame = Frame::of_slices(joint, cos, sin, bone.body);
             // The cheap check first: the snapshot's bound against the slack the list had there
             // (strict, and false for NaN); else the exact check in the bone's frame.
-            let cheap = !SOFT && *bound < *slack;
+            let cheap = !SOFT && fc.bound_m < fc.slack_m;
             let exact = !cheap;
+            // The exact check moves every joint into the bone's frame; past the cheap check the
+            // feature tests below move only the joints they read.
             let local = &mut local_m[..n + 1];
-            if !ground {
-                if exact {
-                    for j in 1..=n {
-                        local[j] = frame.to_local(joint[j]);
-                    }
-                } else {
-                    // Past the cheap check only the joints a listed feature reads.
-                    for f in &fc.features {
-                        match *f {
-                            Feature::EndEdge { joint: j, .. } => local[j as usize] = frame.to_local(joint[j as usize]),
-                            Feature::Corner { seg, .. } => {
-                                let s = seg as usize;
-                                local[s] = frame.to_local(joint[s]);
-                                local[s + 1] = frame.to_local(joint[s + 1]);
-                            }
-                        }
-                    }
+            if !ground && exact {
+                for j in 1..=n {
+                    local[j] = frame.to_local(joint[j]);
                 }
             }
             let pts: &[Vector2<f64>] = if ground { joint } else { local };
@@ -890,14 +876,14 @@ impl Mouth {
                     self.rebuild(k, bone, pts, fc);
                     moved2 = 0.0;
                 }
-                *slack = fc.reach_m - moved2.sqrt();
-                *bound = 0.0;
+                fc.slack_m = fc.reach_m - moved2.sqrt();
+                fc.bound_m = 0.0;
                 retake = true;
             }
             // First pass: which listed features touch, in world coordinates (their forces are
             // evaluated below, in the same order, so they are summed in the same order).
             for f in &fc.features {
-                let Some((c_l, n_l, depth)) = f.touch(pts) else {
+                let Some((c_l, n_l, depth)) = f.touch_in(joint, frame, ground) else {
                     continue;
                 };
                 let (c, nw) = if ground { (c_l, n_l) } else { (frame.rotate(c_l) + frame.o, frame.rotate(n_l)) };
@@ -1016,8 +1002,8 @@ impl Mouth {
         }
         if retake && !SOFT {
             // Bones that passed the cheap check keep the slack left after their bound.
-            for (s, b) in snapshot.slack_m.iter_mut().zip(moved_m.iter()) {
-                *s -= *b;
+            for fc in cache.iter_mut() {
+                fc.slack_m -= fc.bound_m;
             }
             snapshot.take(k, cache.iter().all(|fc| fc.features.is_empty()));
         }
