@@ -233,6 +233,27 @@ pub struct ContactLaw {
     damping_3_2: f64,
     neg_friction: f64,
     friction_velocity2: f64,
+    /// The same constants in both lanes (the two-contact path's operands, loaded as they are).
+    splat: LawSplat,
+}
+
+/// [`ContactLaw`]'s hot-path constants, each in both lanes of an [`F2`].
+#[derive(Debug, Clone, Copy)]
+struct LawSplat {
+    stiffness: F2,
+    damping_3_2: F2,
+    neg_friction: F2,
+    friction_velocity2: F2,
+}
+
+impl PartialEq for LawSplat {
+    fn eq(&self, o: &Self) -> bool {
+        let lanes = |v: F2| v.to_array();
+        lanes(self.stiffness) == lanes(o.stiffness)
+            && lanes(self.damping_3_2) == lanes(o.damping_3_2)
+            && lanes(self.neg_friction) == lanes(o.neg_friction)
+            && lanes(self.friction_velocity2) == lanes(o.friction_velocity2)
+    }
 }
 
 impl ContactLaw {
@@ -247,16 +268,26 @@ impl ContactLaw {
         } else {
             Power::General(n)
         };
+        let stiffness = c.force_at_reference_depth_n / c.reference_depth_m.powf(n);
+        let (damping_3_2, neg_friction) = (1.5 * c.damping_s_per_m, -c.friction_coefficient);
+        let friction_velocity2 = c.friction_velocity_m_s * c.friction_velocity_m_s;
+        let splat = LawSplat {
+            stiffness: F2::splat(stiffness),
+            damping_3_2: F2::splat(damping_3_2),
+            neg_friction: F2::splat(neg_friction),
+            friction_velocity2: F2::splat(friction_velocity2),
+        };
         Self {
-            stiffness: c.force_at_reference_depth_n / c.reference_depth_m.powf(n),
+            stiffness,
             exponent: n,
             power,
             damping_s_per_m: c.damping_s_per_m,
             friction_coefficient: c.friction_coefficient,
             friction_velocity_m_s: c.friction_velocity_m_s,
-            damping_3_2: 1.5 * c.damping_s_per_m,
-            neg_friction: -c.friction_coefficient,
-            friction_velocity2: c.friction_velocity_m_s * c.friction_velocity_m_s,
+            damping_3_2,
+            neg_friction,
+            friction_velocity2,
+            splat,
         }
     }
 
@@ -277,15 +308,15 @@ impl ContactLaw {
     /// so the same bits).
     #[inline(always)]
     fn normal_force_n2(&self, d: F2, d_rate: F2) -> F2 {
-        F2::splat(self.stiffness)
-            * self.power.of2(d)
-            * (F2::splat(1.0) + F2::splat(self.damping_3_2) * d_rate).max_zero()
+        let c = &self.splat;
+        c.stiffness * self.power.of2(d) * (F2::splat(1.0) + c.damping_3_2 * d_rate).max_zero()
     }
 
     /// [`ContactLaw::friction_force_n`] of two contacts at once (lane-wise, the same bits).
     #[inline(always)]
     fn friction_force_n2(&self, fnorm: F2, vt: F2) -> F2 {
-        F2::splat(self.neg_friction) * fnorm * vt / (vt * vt + F2::splat(self.friction_velocity2)).sqrt()
+        let c = &self.splat;
+        c.neg_friction * fnorm * vt / (vt * vt + c.friction_velocity2).sqrt()
     }
 
     /// Elastic energy stored at depth `d`: k·δⁿ⁺¹/(n + 1).
