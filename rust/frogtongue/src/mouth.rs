@@ -785,12 +785,18 @@ impl Mouth {
     /// list is rebuilt by a full scan: bone box, then edge boxes, then features.
     ///
     /// **Two checks.** Where every list was last checked exactly, `cs` keeps a snapshot of the
-    /// joints and of each bone's frame, and each bone's slack (its reach less how far its
-    /// joints had already moved). A world-frame bound on how far the joints can have moved in
-    /// each bone's frame since then (a few operations, no transform) is tested against that
+    /// segments' orientations (cos, sin) and each bone's slack (its reach less how far its
+    /// joints had already moved). A bound on how far the joints can have moved in each bone's
+    /// frame since then, from the chords of the orientation changes weighted by the segment
+    /// lengths (a few operations, no transform; see [`Bone`]'s weights), is tested against that
     /// slack first; only a bone that fails it is checked exactly in its own frame (and rebuilt
     /// if that fails too). When no list holds a feature and every bone passes, nothing else is
     /// evaluated (the tongue away from bone).
+    ///
+    /// **Forces.** The listed features that touch are found first, then their forces are
+    /// evaluated in the same order; on the equations-of-motion path two contacts at a time,
+    /// one per [`F2`] lane, each lane with the scalar path's operations in its order (the same
+    /// bits as [`Mouth::apply`]'s one-by-one evaluation).
     pub fn apply(&self, k: &Kinematics, u: &[f64], cs: &mut ContactScratch, gen_force: &mut [f64]) {
         self.apply_to::<true>(k, u, cs, gen_force)
     }
