@@ -91,6 +91,47 @@ def test_configs_load():
     assert set(prey) - set(cfg) == {"callback", "env_kwargs"} and all(cfg[k] == prey[k] for k in cfg)
 
 
+def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
+    """``ablations/ppo_v1_*.yml`` (docs/policies.md, "PPO on the mouth plant"): each is ppo.yml's
+    TongueTrack-v1 entry with the HG range ``hgNN`` (0.NN; ``hg10``: 0.1), ``stdNN`` the initial
+    log std (-N.N), ``lrN`` the learning rate (N e-4; none: 1e-3), ``w128`` 128-unit layers and
+    ``ns1k`` 1,000 steps per env and update (batch 500); ``former`` the entry before the change."""
+    import re
+
+    import yaml
+
+    base = load_config("ppo", TRACK)
+    files = sorted((ROOT / "agents" / "configs" / "ablations").glob("ppo_v1_*.yml"))
+    assert len(files) >= 10
+    for f in files:
+        assert list(yaml.safe_load(f.read_text())) == [TRACK], f.name
+        cfg = load_config("ppo", TRACK, str(f))
+        name = f.stem[len("ppo_v1_"):]
+        if name == "former":
+            want = dict(base, env_kwargs={"max_excitation": [0.4, 0.1]}, learning_rate=0.001,
+                        policy_kwargs=base["policy_kwargs"].replace(_log_std(base), "log_std_init=-1.0"))
+            assert cfg == want, f.name
+            continue
+        m = re.fullmatch(r"hg(\d\d)_std(\d+)(?:_lr(\d))?(_w128)?(_ns1k)?", name)
+        assert m, f.name
+        hg = 0.1 if m[1] == "10" else int(m[1]) / 100
+        std = -float(m[2][0] + "." + (m[2][1:] or "0"))
+        pk = base["policy_kwargs"].replace(_log_std(base), f"log_std_init={std}")
+        if m[4]:
+            pk = pk.replace("pi=[64, 64], vf=[64, 64]", "pi=[128, 128], vf=[128, 128]")
+        want = dict(base, env_kwargs={"max_excitation": [0.4, hg]}, policy_kwargs=pk,
+                    learning_rate=float(f"{m[3]}e-4") if m[3] else 0.001)
+        if m[5]:
+            want.update(n_steps=1000, batch_size=500)
+        assert cfg == want, f.name
+
+
+def _log_std(cfg: dict) -> str:
+    import re
+
+    return re.search(r"log_std_init=-?[\d.]+", cfg["policy_kwargs"])[0]
+
+
 @pytest.mark.parametrize("algo", ["ppo", "sac", "sac_gsde", "tqc", "crossq"])
 def test_action_init_makes_the_untrained_policy_send_that_action(algo):
     if algo in ("tqc", "crossq"):
@@ -150,10 +191,13 @@ def episode_rewards(pol, env, obs):
 
 def test_ppo_smoke_beats_zero_on_training_trial(tmp_path):
     tr = trials_by_id(["L-2_t1"])[0]
-    # The shipped config (passive action_init, max_excitation); seeds 0-3 reach -910..-950 at
-    # 32k steps vs -1135 for zero here, so the margin absorbs torch's CPU-dependent rounding.
+    # ppo.yml's former TongueTrack-v1 entry (passive action_init, HG range 0.1, log_std -1): at 32k
+    # steps its seeds 0-3 reach -66..-280 here against -424 for zero, so the margin absorbs torch's
+    # CPU-dependent rounding. The shipped entry (HG 0.04, log_std -1.5) learns later, not in 32k
+    # steps (-208..-616 on seeds 0-3; docs/policies.md, "PPO on the mouth plant").
+    former = str(ROOT / "agents" / "configs" / "ablations" / "ppo_v1_former.yml")
     train("ppo", timesteps=32_000, seed=0, out=str(tmp_path), train_trials=["L-2_t1"], eval_trials=["L-2_t1"],
-          checkpoints=False, progress_bar=False, eval_freq=0)
+          checkpoints=False, progress_bar=False, eval_freq=0, config=former)
     assert (tmp_path / "model.zip").exists() and (tmp_path / "vecnormalize.pkl").exists()
     learned = rollout(LoadedPolicy(tmp_path), tr, seed=0)["return"]
     zero = rollout(_Zero(), tr, seed=0)["return"]

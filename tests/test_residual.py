@@ -199,10 +199,11 @@ def test_compare_scores_a_residual_ppo_row_on_the_openloop_rows_fits(tmp_path):
 
 
 def test_residual_ablation_configs_differ_from_ppo_yml_only_where_they_say():
-    """Each residual config is ppo.yml's TongueTrack-v1 entry with raw actions (no max_excitation), a zero
-    initial residual and its ``residual`` entry (``_lr``: and the learning rate, ``_lowstd``: the initial
-    exploration noise): the ablation's only axes."""
-    base = load_config("ppo", TRACK)
+    """Each residual config is ppo.yml's TongueTrack-v1 entry as it was when they were measured
+    (``ablations/ppo_v1_former.yml``) with raw actions (no max_excitation), a zero initial residual and
+    its ``residual`` entry (``_lr``: and the learning rate, ``_lowstd``: the initial exploration noise):
+    the ablation's only axes."""
+    base = load_config("ppo", TRACK, str(ROOT / "agents" / "configs" / "ablations" / "ppo_v1_former.yml"))
     want = {"ppo_residual": ([0.0025, 0.01, 0.0005], True), "ppo_residual_noobs": ([0.0025, 0.01, 0.0005], False),
             "ppo_residual_small": ([0.001, 0.005, 0.0002], True), "ppo_residual_s05": ([0.05] * 3, True),
             "ppo_residual_lr": ([0.0025, 0.01, 0.0005], True), "ppo_residual_lowstd": ([0.0025, 0.01, 0.0005], False)}

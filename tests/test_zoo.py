@@ -34,7 +34,7 @@ def test_rl_zoo_trains_with_our_config_and_initial_action(tmp_path):
 
     out = zoo(["-n", "512", "--seed", "0", "--eval-freq", "-1",
                "-params", "n_envs:2", "n_steps:128", "batch_size:64", "n_epochs:1"], tmp_path)
-    assert "env_kwargs={'max_excitation': [0.4, 0.1]}" in out  # our env_kwargs reached the env
+    assert "env_kwargs={'max_excitation': [0.4, 0.04]}" in out  # our env_kwargs reached the env
     (run,) = (tmp_path / "logs" / "ppo").glob(f"{NAME}_*")
     model = PPO.load(run / f"{NAME}.zip", device="cpu")
     assert (run / NAME / "vecnormalize.pkl").exists()  # normalize: true

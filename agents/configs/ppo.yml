@@ -3,9 +3,10 @@
 # --env frogtongue/TongueTrack-v1 --gym-packages frogtongue --conf-file agents/configs/ppo.yml
 # --device cpu` (docs/scaling.md). No `device:` key: RL Zoo passes --device itself (agents.train: cpu).
 # Tuned for 2 CPU cores: 8 native envs, 250-step episodes, ~5,000 env steps/s with training
-# (300k steps ~ 1 min per seed). Two settings make the strike learnable (docs/policies.md):
+# (300k steps ~ 1.5 min per seed on an idle core). Two settings make the strike learnable (docs/policies.md):
 #   env_kwargs.max_excitation: the action range of (GG, HG) is [0, 0.4] and [0, 0.1] of
-#     excitation (the EMG-fitted strike uses GG ~0.3, HG ~0.03; HG is ~45x GG);
+#     excitation (the EMG-fitted strike uses GG ~0.3, HG ~0.03; HG is ~45x GG; on the mouth
+#     plant HG's range is [0, 0.04], below);
 #   the initial action (callback agents.callbacks.InitialAction, RL Zoo's callback format; our
 #     name for it is action_init): the untrained policy sends [0, -1, -1] (no torque, muscles
 #     silent), not SB3's mean 0 (half of each range), from which PPO never finds the tongue flip.
@@ -44,14 +45,20 @@ frogtongue/PreyStrike-v0:
   learning_rate: 0.0005
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
-# The main tasks on the plant with a mouth (agents.train.TRACK, PREY): the same settings as the
-# 2001 model's TongueTrack-v0 above (docs/policies.md measures them there).
+# The main tasks on the plant with a mouth (agents.train.TRACK, PREY). TongueTrack-v1: the fitted
+# strikes of the mouth plant drive HG at 0.011-0.013 at most (a third of the 2001 model's), and a
+# constant HG offset of 0.0025 already costs 100-650 of return, so HG's range is [0, 0.04] and the
+# initial exploration noise log_std -1.5 (std 0.22 of the half-range), learning rate 5e-4: return
+# -99 over 5 seeds where the 2001 model's settings (ablations/ppo_v1_former.yml) gave -482 on the
+# same machine (docs/policies.md, "PPO on the mouth plant: HG's range and the exploration noise"; the sweep's
+# configs are ablations/ppo_v1_*.yml). PreyCapture-v0 keeps the 2001 model's settings: the same
+# change (HG [0, 0.03], log_std -1.5) caught as often but brought fewer prey in.
 frogtongue/TongueTrack-v1:
   n_envs: 8
   n_timesteps: 300000
   policy: MlpPolicy
   normalize: true
-  env_kwargs: {max_excitation: [0.4, 0.1]}
+  env_kwargs: {max_excitation: [0.4, 0.04]}
   callback:
     - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
   n_steps: 500
@@ -59,11 +66,11 @@ frogtongue/TongueTrack-v1:
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: 0.001
+  learning_rate: 0.0005
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
-  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-1.5, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 frogtongue/PreyCapture-v0:
   n_envs: 8
   n_timesteps: 300000

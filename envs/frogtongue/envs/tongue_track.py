@@ -48,8 +48,9 @@ class TongueTrackEnv(FrogtongueEnv):
     action raises ``ValueError`` naming the entry. Beware HG: it is ~45× stronger than GG, and
     an HG excitation above about 0.05 (normalized action above −0.9) while the tongue
     protracts rips the mouth open or stops the tongue flip (DESIGN §2.7): ``max_excitation``
-    below 1 (``agents/configs`` train with ``(0.4, 0.1)``) spends the action range on the
-    excitations a strike uses, and a policy at action 0 then starts near the EMG levels.
+    below 1 spends the action range on the excitations a strike uses, and a policy at action 0
+    then starts near the EMG levels (``agents/configs`` train the 2001 model with ``(0.4, 0.1)``,
+    TongueTrack-v1 with ``(0.4, 0.04)``: its fitted strikes keep HG below 0.015).
 
     ## Observation Space
 
