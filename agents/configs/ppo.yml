@@ -2,8 +2,9 @@
 # `python -m agents.train` and, from the repository root, `python -m rl_zoo3.train --algo ppo
 # --env frogtongue/TongueTrack-v1 --gym-packages frogtongue --conf-file agents/configs/ppo.yml
 # --device cpu` (docs/scaling.md). No `device:` key: RL Zoo passes --device itself (agents.train: cpu).
-# Tuned for 2 CPU cores: 8 native envs, 250-step episodes, ~5,000 env steps/s with training
-# (300k steps ~ 1.5 min per seed on an idle core). Two settings make the strike learnable (docs/policies.md):
+# Tuned for 2 CPU cores: 8 native envs, 250-step episodes, ~3,500 env steps/s with training
+# (300k steps ~ 1.5 min per seed on an idle core). Two settings make the strike learnable
+# (docs/policies.md):
 #   env_kwargs.max_excitation: the action range of (GG, HG) is [0, 0.4] and [0, 0.1] of
 #     excitation (the EMG-fitted strike uses GG ~0.3, HG ~0.03; HG is ~45x GG; on the mouth
 #     plant HG's range is [0, 0.04], below);
@@ -46,13 +47,13 @@ frogtongue/PreyStrike-v0:
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 # The main tasks on the plant with a mouth (agents.train.TRACK, PREY). TongueTrack-v1: the fitted
-# strikes of the mouth plant drive HG at 0.011-0.013 at most (a third of the 2001 model's), and a
+# strikes of the mouth plant drive HG at 0.011-0.013 at most (0.03 on the 2001 model), and a
 # constant HG offset of 0.0025 already costs 100-650 of return, so HG's range is [0, 0.04] and the
 # initial exploration noise log_std -1.5 (std 0.22 of the half-range), learning rate 5e-4: return
 # -99 over 5 seeds where the 2001 model's settings (ablations/ppo_v1_former.yml) gave -482 on the
-# same machine (docs/policies.md, "PPO on the mouth plant: HG's range and the exploration noise"; the sweep's
-# configs are ablations/ppo_v1_*.yml). PreyCapture-v0 keeps the 2001 model's settings: the same
-# change (HG [0, 0.03], log_std -1.5) caught as often but brought fewer prey in.
+# same machine (docs/policies.md, "PPO on the mouth plant: HG's range and the exploration
+# noise"; the sweep's configs are ablations/ppo_v1_*.yml). PreyCapture-v0 keeps the 2001 model's
+# settings: a similar change (ablations/ppo_prey_hg03_std15.yml) did no better.
 frogtongue/TongueTrack-v1:
   n_envs: 8
   n_timesteps: 300000
