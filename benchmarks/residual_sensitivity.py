@@ -69,6 +69,7 @@ def main(argv=None) -> int:
     print("| trial | fit return | channel | " + " | ".join(f"{s}{f * 100:g} %" for f in fractions for s in "+-")
           + " |")
     print("|---|---|---|" + "---|" * (2 * len(fractions)))
+    peaks = []
     for tr in trials_by_id([t for t in a.trials.split(",") if t]):
         if a.contact_damping is None:
             base, kw = OpenLoopEMGPolicy(cached_fit(tr, a.seed, None, a.fit_cache), tr).actions, {}
@@ -76,6 +77,7 @@ def main(argv=None) -> int:
             plant = with_contact_damping(plant_for_trial(tr), a.contact_damping)
             res = fit_trial(tr, plant, seed=a.seed, progress=False, **fit_settings(None))
             base, kw = OpenLoopEMGPolicy(res, tr).actions, {"plant": plant}
+        peaks.append(f"{tr.id}: GG {np.max(base[:, 1]):.4f}, HG {np.max(base[:, 2]):.4f}")
         # scale 1: the residual action is the fraction of the range itself
         ret0 = rollout(ResidualPolicy(_Const([0, 0, 0]), base, 1.0, False, env_kwargs=kw), tr, 0, raw=True)["return"]
         for j, ch in enumerate(("jaw torque", "GG", "HG")):
@@ -87,6 +89,7 @@ def main(argv=None) -> int:
                     cells.append(rollout(ResidualPolicy(_Const(r), base, 1.0, False, env_kwargs=kw), tr, 0,
                                          raw=True)["return"])
             print(f"| {tr.id} | {ret0:.1f} | {ch} | " + " | ".join(f"{c:.1f}" for c in cells) + " |", flush=True)
+    print("\nPeak excitation of each fit (raw action, what the base sends):", "; ".join(peaks))
     return 0
 
 
