@@ -81,7 +81,7 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     # The open-loop fit: `frogtongue fit`'s own defaults (frogtongue.fit.DEFAULT_*).
-    "default": {"ppo_steps": 300_000, "sac_steps": 20_000, "fit_population": DEFAULT_POPULATION,
+    "default": {"ppo_steps": 300_000, "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
                 "fit_generations": DEFAULT_GENERATIONS, "fit_restarts": DEFAULT_RESTARTS,
                 "fit_polish": DEFAULT_POLISH_EVALUATIONS, "trajopt_knots": 8, "trajopt_population": 16,
                 "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,

@@ -126,6 +126,15 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
         assert cfg == want, f.name
 
 
+def test_sac_v1_former_is_sac_yml_but_for_hg_range_and_budget():
+    """``ablations/sac_v1_former.yml``: sac.yml's TongueTrack-v1 entry before HG's range was narrowed
+    to [0, 0.04] and its budget raised to 100,000 env steps (docs/policies.md, "SAC: what was tried")."""
+    base = load_config("sac", TRACK)
+    cfg = load_config("sac", TRACK, str(ROOT / "agents" / "configs" / "ablations" / "sac_v1_former.yml"))
+    assert base["env_kwargs"] == {"max_excitation": [0.4, 0.04]} and base["n_timesteps"] == 100_000
+    assert cfg == dict(base, env_kwargs={"max_excitation": [0.4, 0.1]}, n_timesteps=40_000)
+
+
 def _log_std(cfg: dict) -> str:
     import re
 
