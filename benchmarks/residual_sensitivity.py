@@ -38,24 +38,13 @@ class _Const:
         return self.a, None
 
 
-def with_contact_damping(plant, c_s_per_m: float):
-    """``plant`` with the mouth's contact damping set to ``c_s_per_m`` (s/m)."""
-    import frogtongue
-
-    d = plant.to_dict()
-    if not d.get("contact"):
-        raise SystemExit(f"--contact-damping: plant {plant.name!r} has no mouth contacts")
-    d["contact"]["damping_s_per_m"] = float(c_s_per_m)
-    d["name"] = f"{plant.name} (c = {c_s_per_m:g} s/m)"
-    return frogtongue.Plant.from_dict(d)
-
-
 def main(argv=None) -> int:
     from agents.compare import rollout
     from agents.openloop import OpenLoopEMGPolicy
     from agents.residual import ResidualPolicy, cached_fit, fit_settings
     from agents.train import trials_by_id
     from frogtongue.fit import fit_trial, plant_for_trial
+    from sensitivity import with_contact_damping  # benchmarks/, the script's own folder
 
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--trials", default="L-1_t1,L-3_t1")

@@ -22,7 +22,6 @@ set beside the gaps between two optimizers' scores (docs/fitting.md).
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import pathlib
 
@@ -53,10 +52,14 @@ def strike_divergence(plant: frogtongue.Plant, eps: float, duration_s: float = 0
     return out
 
 
-def with_contact_damping(name: str, c_s_per_m: float) -> frogtongue.Plant:
-    d = copy.deepcopy(frogtongue.Plant.preset(name).to_dict())
+def with_contact_damping(plant: frogtongue.Plant, c_s_per_m: float) -> frogtongue.Plant:
+    """``plant`` with the mouth's Hunt-Crossley damping set to ``c_s_per_m`` (s/m); also used by
+    residual_sensitivity.py."""
+    d = plant.to_dict()
+    if not d.get("contact"):
+        raise SystemExit(f"--contact-damping: plant {plant.name!r} has no mouth contacts")
     d["contact"]["damping_s_per_m"] = float(c_s_per_m)
-    d["name"] = f"{name} (c = {c_s_per_m:g} s/m)"
+    d["name"] = f"{plant.name} (c = {c_s_per_m:g} s/m)"
     return frogtongue.Plant.from_dict(d)
 
 
@@ -90,7 +93,7 @@ def main() -> None:
     a = ap.parse_args()
 
     plants = [frogtongue.Plant.preset("mallett-2001"), frogtongue.Plant.preset("litoria-caerulea")]
-    plants += [with_contact_damping("litoria-caerulea", float(c)) for c in a.contact_damping.split(",") if c]
+    plants += [with_contact_damping(plants[1], float(c)) for c in a.contact_damping.split(",") if c]
     print(f"Part 1: default strike, HG excitation x (1 + {a.eps:g}); max |dq| (rad) up to each time")
     print(f"{'plant':<34} {'shuts ms':>8} " + " ".join(f"{f'{ms} ms':>9}" for ms in TIMES_MS))
     part1 = []
