@@ -1,6 +1,6 @@
 """Learned controllers vs the paper's open-loop EMG control on held-out trials.
 
-    python -m agents.compare [--quick] [--out DIR] [--seeds N] [--load DIR|pretrained] [--jobs J]
+    python -m agents.compare [--quick] [--out DIR] [--seeds N | --seed-list 3,4] [--load DIR|pretrained] [--jobs J]
         [--ppo-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE] [--controllers a,b]
         [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
 
@@ -51,7 +51,7 @@ import pathlib
 import platform
 import sys
 import time
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Union
 
 import numpy as np
 from frogtongue.fit import DEFAULT_GENERATIONS, DEFAULT_POLISH_EVALUATIONS, DEFAULT_POPULATION, DEFAULT_RESTARTS
@@ -74,8 +74,11 @@ SERIES = ("gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y")
 SUCCESS_TONGUE_RMSE_M = 0.002
 #: Env arguments of a trained policy that evaluation keeps: they map actions to inputs and change no reward.
 ACTION_KWARGS = ("max_excitation",)
+#: ... those that shape what the policy observes (the reference samples ahead, ``lookahead_s``): its
+#: network's input is built for them, and they change no reward either ...
+OBSERVATION_KWARGS = ("lookahead_s",)
 #: ... and the plant (a preset name or file, ``plant=``): a sweep's plant axis evaluates on the plant it trains on.
-EVAL_KWARGS = ACTION_KWARGS + ("plant",)
+EVAL_KWARGS = ACTION_KWARGS + OBSERVATION_KWARGS + ("plant",)
 #: The columns of ``results.csv``, in order (a sweep appends its own: variant, algo, env, plant).
 FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES] + [f"rmse_{k}" for k in SERIES] \
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
@@ -178,7 +181,8 @@ def rollout(policy, trial, seed: int, raw: bool = False, env_id: str = TRACK) ->
 
     Every controller meets the same env (default reward, no randomization); of a policy's own
     training ``env_kwargs`` only those of :data:`EVAL_KWARGS` are applied (the action mapping
-    it learned and the plant it was trained for, which change no reward term).
+    it learned, the observation it was built for and the plant it was trained for, which change
+    no reward term).
     """
     import gymnasium as gym
 
@@ -482,6 +486,33 @@ def default_jobs() -> int:
 PRETRAINED_DIR = pathlib.Path(__file__).resolve().parent / "pretrained"
 
 
+def seed_list_of(seeds: Union[int, Sequence[int]]) -> list:
+    """``N`` as seeds 0..N-1, or a sequence of distinct non-negative seeds as a list (order kept)."""
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        if seeds < 1:
+            raise ValueError(f"seeds: at least 1, got {seeds}")
+        return list(range(int(seeds)))
+    out = [int(s) for s in seeds]
+    if not out or any(s < 0 for s in out) or len(set(out)) != len(out):
+        raise ValueError(f"seeds: a number, or distinct non-negative seeds, got {list(seeds)!r}")
+    return out
+
+
+def seeds_text(seed_list: Sequence[int]) -> str:
+    """``5 seeds`` for seeds 0..4, else ``seeds 3, 4``."""
+    if list(seed_list) == list(range(len(seed_list))):
+        return f"{len(seed_list)} seeds"
+    return "seed" + ("s " if len(seed_list) > 1 else " ") + ", ".join(map(str, seed_list))
+
+
+def _seed_list_arg(text: str) -> list:
+    """``--seed-list``: comma-separated seeds."""
+    try:
+        return seed_list_of([int(v) for v in text.split(",") if v.strip()])
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def policy_folder(root, algo: str, seed: int, task: str = "track") -> pathlib.Path:
     """Where a run keeps one policy: ``ROOT/{algo}_s{seed}`` (TongueTrack), ``ROOT/prey_{algo}_s{seed}`` (PreyCapture)."""
     return pathlib.Path(root) / (f"{algo}_s{seed}" if task == "track" else f"prey_{algo}_s{seed}")
@@ -491,7 +522,8 @@ def _load_root(load: str) -> pathlib.Path:
     return PRETRAINED_DIR if load == "pretrained" else pathlib.Path(load)
 
 
-def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: Optional[str] = None,
+def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequence[int]] = 5,
+        load: Optional[str] = None,
         controllers=CONTROLLERS, eval_trials=EVAL_TRIALS, train_trials=TRAIN_TRIALS, budget: Optional[dict] = None,
         verbose: bool = True, argv=None, jobs: Optional[int] = None, configs: Optional[dict] = None,
         prey_controllers=PREY_CONTROLLERS, fit_cache: Optional[str] = None) -> dict:
@@ -503,6 +535,10 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     The open-loop fits (one per trial and seed, at ``budget``'s fit settings) are cached as JSON in
     ``fit_cache`` (default ``OUT/fits``); a residual policy trains on the fits of its training trials
     and is evaluated on the held-out trial's fit, the one the ``openloop`` row replays.
+
+    ``seeds``: N (seeds 0..N-1) or the seeds themselves (e.g. ``[3, 4]``: a sweep's missing seeds;
+    each seed's policies, fits and rows are those of any run that has it). The PreyCapture block
+    takes the first ``prey_seeds`` of them.
     """
     from frogtongue.animate import animate
     from frogtongue.fit import plant_for_trial, simulate_fit
@@ -514,6 +550,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     t_start = time.perf_counter()
     b = dict(BUDGETS["quick" if quick else "default"])
     b.update(budget or {})
+    seed_list = seed_list_of(seeds)
     outp = pathlib.Path(out)
     outp.mkdir(parents=True, exist_ok=True)
     trials = trials_by_id(eval_trials)
@@ -522,10 +559,11 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     learned = [a for a in LEARNED if a in controllers]
     prey_learned = [a for a in LEARNED if a in prey_controllers]
     root = _load_root(load) if load else outp / "policies"
-    prey_seeds = min(seeds, int(b["prey_seeds"]))
-    folder_of = {(task, a, s): policy_folder(root, a, s, task) for task, algos, n in (("track", learned, seeds),
-                                                                                     ("prey", prey_learned, prey_seeds))
-                 for a in algos for s in range(n)}
+    prey_seed_list = seed_list[:int(b["prey_seeds"])]
+    folder_of = {(task, a, s): policy_folder(root, a, s, task) for task, algos, some in (("track", learned, seed_list),
+                                                                                        ("prey", prey_learned,
+                                                                                         prey_seed_list))
+                 for a in algos for s in some}
     fit_kw = {"population": b["fit_population"], "generations": b["fit_generations"], "restarts": b["fit_restarts"],
               "polish_evaluations": b["fit_polish"]}
     if fit_cache is None:
@@ -549,7 +587,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
         return fits[(tr.id, s)]
 
     for tr in trials:
-        for s in range(seeds):
+        for s in seed_list:
             for c in controllers:
                 if c == "random":
                     pol = _Random(s)
@@ -581,7 +619,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     exc_rows = excitations.excitation_rows(all_rollouts, [c for c in controllers if c not in ("random", "zero")])
     exc_summary = excitations.summarize(exc_rows)
     prey_rows = []
-    for s in range(prey_seeds):
+    for s in prey_seed_list:
         for c in prey_controllers:
             pol = _Random(s) if c == "random" else _Zero() if c == "zero" else policies[("prey", c, s)]
             prey_rows += prey_episodes(c, pol, s, b["prey_episodes"])
@@ -601,7 +639,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
                 plant=plant, max_frames=b["gif_frames"], title=f"{tr0.id}: PPO (seed 0)")
         gifs.append("strike_ppo.gif")
     cmd = "python -m agents.compare " + " ".join(argv if argv is not None else sys.argv[1:])
-    settings = {"command": cmd.strip(), "quick": quick, "seeds": seeds, "load": load, "budget": b,
+    settings = {"command": cmd.strip(), "quick": quick, "load": load, "budget": b,
+                "seeds": len(seed_list) if seed_list == list(range(len(seed_list))) else seed_list,
                 "training_jobs": (default_jobs() if jobs is None else int(jobs)) if train_jobs else 0,
                 "configs": {a: str((configs or {}).get(a) or f"agents/configs/{a}.yml")
                             for a in dict.fromkeys(learned + prey_learned)},
@@ -616,7 +655,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
     trained = "loaded from " + (str(root) if load != "pretrained" else "agents/pretrained") if load else \
         (" / ".join(f"{x.upper() if x != 'crossq' else 'CrossQ'} {b[x + '_steps']}" for x in learned)
          + f" env steps per seed on {', '.join(train_trials)}")
-    header = (f"{TRACK}: held-out trials {', '.join(eval_trials)}; {seeds} seeds; {trained}; open-loop fit DE "
+    header = (f"{TRACK}: held-out trials {', '.join(eval_trials)}; {seeds_text(seed_list)}; {trained}; "
+              "open-loop fit DE "
               f"{b['fit_restarts']} restarts × pop {b['fit_population']} × {b['fit_generations']} generations + "
               f"{b['fit_polish']} polish rollouts; trajopt: the open-loop fit + residual of {b['trajopt_knots']} "
               f"free knots (±{b['trajopt_residual']:g} of the action range), {b['trajopt_restarts']} "
@@ -631,7 +671,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: int = 5, load: 
         prey_trained = "" if load or not prey_learned else "; " + " / ".join(
             f"{x.upper() if x != 'crossq' else 'CrossQ'} {b['prey_' + x + '_steps']}" for x in prey_learned) \
             + " env steps per seed"
-        prey_header = (f"{PREY}: {b['prey_episodes']} fresh prey per seed, {prey_seeds} seeds{prey_trained}; "
+        prey_header = (f"{PREY}: {b['prey_episodes']} fresh prey per seed, {seeds_text(prey_seed_list)}{prey_trained}; "
                        "mean ± 95 % CI over seeds")
         prey_table = format_table(prey_summary, PREY_COLS)
         prey_iqm_table = stats.format_iqm_table(prey_iqm, {"return": "IQM return", "success": "IQM success"},
@@ -669,7 +709,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m agents.compare", description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="a tiny budget: the whole pipeline in well under a minute")
     p.add_argument("--out", default="out/compare")
-    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    p.add_argument("--seed-list", type=_seed_list_arg, default=None,
+                   help="these seeds instead of --seeds, comma-separated (e.g. 3,4: a sweep's missing seeds)")
     p.add_argument("--load", default=None,
                    help="a folder with {ppo,sac}_s{seed}/ and prey_{ppo,sac}_s{seed}/ policies (e.g. RUN/policies), "
                         "or 'pretrained' (the small policies shipped in agents/pretrained)")
@@ -710,7 +752,9 @@ def main(argv=None) -> int:
         p.error("--jobs: must be >= 1")
     configs = {k: v for k, v in (("ppo", a.ppo_config), ("sac", a.sac_config), ("tqc", a.tqc_config),
                                  ("crossq", a.crossq_config)) if v}
-    run(a.out, quick=a.quick, seeds=a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
+    if a.seeds < 1:
+        p.error("--seeds: must be >= 1")
+    run(a.out, quick=a.quick, seeds=a.seed_list if a.seed_list is not None else a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
         configs=configs, prey_controllers=prey_ctrl, fit_cache=a.fit_cache)
     return 0
 

@@ -5,8 +5,9 @@
     python -m agents.evaluate --pretrained list          # their names
 
 The env is the one the policy was trained on (``train.json``), with its default reward and no
-randomization; of the training ``env_kwargs`` only the action mapping (``max_excitation``) and
-the plant (``plant``, set by a sweep's plant axis) are kept, as in :mod:`agents.compare`. A
+randomization; of the training ``env_kwargs`` only the action mapping (``max_excitation``), the
+observation's reference lookaheads (``lookahead_s``) and the plant (``plant``, set by a sweep's
+plant axis) are kept, as in :mod:`agents.compare`. A
 residual policy (:mod:`agents.residual`) acts on the open-loop fit of each trial saved beside it
 (``residual_bases.npz``: its training and eval trials), so only those trials can be scored.
 TongueTrack: each episode tracks one of ``--trials`` (default: the held-out trials, cycled);

@@ -144,8 +144,41 @@ def make_venv(env_id: str, n_envs: int, seed: int, trials=None, normalize: bool 
     return venv
 
 
+class LinearSchedule:
+    """RL Zoo's ``lin_<value>`` schedule: ``value`` times SB3's progress remaining (1 at the start,
+    0 at the end of training). A class rather than a closure, so a saved model unpickles anywhere."""
+
+    def __init__(self, initial: float):
+        self.initial = float(initial)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.initial
+
+    def __repr__(self) -> str:
+        return f"lin_{self.initial:g}"
+
+
+#: The SB3 arguments that take an RL-Zoo ``lin_<value>`` schedule (as rl_zoo3's ExperimentManager).
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+def _schedule(key: str, value):
+    """``lin_<float>`` (RL Zoo's linear schedule) as a :class:`LinearSchedule`; other values unchanged."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        try:
+            return LinearSchedule(float(value[4:]))
+        except ValueError:
+            raise ValueError(f"{key}: a linear schedule is lin_<number>, got {value!r}") from None
+    if isinstance(value, str):
+        raise ValueError(f"{key}: a number or lin_<number>, got {value!r}")
+    return value
+
+
 def _hyper(cfg: dict) -> tuple:
     cfg = dict(cfg)
+    for key in SCHEDULE_KEYS:
+        if key in cfg:
+            cfg[key] = _schedule(key, cfg[key])
     n_envs = int(cfg.pop("n_envs", 8))
     n_timesteps = int(float(cfg.pop("n_timesteps", 100_000)))
     normalize = bool(cfg.pop("normalize", True))
@@ -317,7 +350,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         venv.save(str(out_dir / "vecnormalize.pkl"))
     info = {"algo": algo, "env": env_id, "timesteps": timesteps, "seed": seed, "n_envs": n_envs,
             "train_trials": list(train_trials or []), "eval_trials": list(eval_trials or []),
-            "hyperparameters": {k: (repr(v) if k == "policy_kwargs" else v) for k, v in hyper.items()},
+            "hyperparameters": {k: (repr(v) if k == "policy_kwargs" or isinstance(v, LinearSchedule) else v) for k, v in hyper.items()},
             "env_kwargs": extra, "action_init": action_init, "residual": spec,
             "residual_fit_seed": seed if spec is not None else None,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}

@@ -95,7 +95,9 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     """``ablations/ppo_v1_*.yml`` (docs/policies.md, "PPO on the mouth plant"): each is ppo.yml's
     TongueTrack-v1 entry with the HG range ``hgNN`` (0.NN; ``hg10``: 0.1), ``stdNN`` the initial
     log std (-N.N), ``lrN`` the learning rate (N e-4; none: 1e-3), ``w128`` 128-unit layers and
-    ``ns1k`` 1,000 steps per env and update (batch 500); ``former`` the entry before the change."""
+    ``ns1k`` 1,000 steps per env and update (batch 500); ``linNe-M`` a learning rate decaying linearly
+    from N e-M; ``lookA_B_..`` the reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
+    randomization (F0 ± 10 %, masses ± 5 %); ``former`` the entry before the change."""
     import re
 
     import yaml
@@ -111,6 +113,20 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
             want = dict(base, env_kwargs={"max_excitation": [0.4, 0.1]}, learning_rate=0.001,
                         policy_kwargs=base["policy_kwargs"].replace(_log_std(base), "log_std_init=-1.0"))
             assert cfg == want, f.name
+            continue
+        look = re.fullmatch(r"look(\d+(?:_\d+)*)", name)
+        if look:  # the observation's reference lookaheads, in ms
+            want = dict(base, env_kwargs=dict(base["env_kwargs"], lookahead_s=[int(v) / 1000 for v in look[1].split("_")]))
+            assert cfg == want, f.name
+            continue
+        if name == "dr10":  # domain randomization: F0 x U(0.9, 1.1), segment masses x U(0.95, 1.05)
+            want = dict(base, env_kwargs=dict(base["env_kwargs"], muscle_strength_range=[0.9, 1.1],
+                                              segment_mass_range=[0.95, 1.05]))
+            assert cfg == want, f.name
+            continue
+        lin = re.fullmatch(r"lin(\d)e-(\d)", name)
+        if lin:  # the learning rate decays linearly from N e-M (RL Zoo's lin_ schedule)
+            assert cfg == dict(base, learning_rate=f"lin_{float(f'{lin[1]}e-{lin[2]}'):g}"), f.name
             continue
         m = re.fullmatch(r"hg(\d\d)_std(\d+)(?:_lr(\d))?(_w128)?(_ns1k)?", name)
         assert m, f.name
@@ -170,22 +186,49 @@ def test_training_saves_env_kwargs_and_evaluation_applies_only_the_action_mappin
     train("ppo", timesteps=500, seed=0, out=str(tmp_path), train_trials=["L-1_t1"], eval_trials=["L-1_t1"],
                  checkpoints=False, progress_bar=False, eval_freq=0,
                  overrides=dict(n_steps=64, batch_size=64, n_epochs=1, action_init=[0.0, 0.0, 1.0],
-                                env_kwargs={"max_excitation": (0.3, 0.05), "muscle_strength_range": (0.5, 0.6)}))
+                                env_kwargs={"max_excitation": (0.3, 0.05), "muscle_strength_range": (0.5, 0.6),
+                                            "lookahead_s": (0.005, 0.01, 0.03)}))
     saved = json.loads((tmp_path / "train.json").read_text())
     assert saved["env_kwargs"]["max_excitation"] == [0.3, 0.05] and saved["action_init"] == [0.0, 0.0, 1.0]
     pol = LoadedPolicy(tmp_path)
+    assert pol.model.observation_space.shape == (42,)  # three lookaheads: evaluation must build the same
     ro = rollout(pol, tr, seed=0)
     assert np.all(ro["inputs"][:, 1] <= 0.3) and np.all(ro["inputs"][:, 2] <= 0.05)
     assert np.max(ro["inputs"][:, 2]) > 0.04  # the policy still asks for (nearly) all of HG's range
     # the randomization it trained with is not applied at evaluation: same plant as any controller
     import gymnasium as gym
 
-    env = gym.make(TRACK, trials=[tr], max_excitation=(0.3, 0.05))
+    env = gym.make(TRACK, trials=[tr], max_excitation=(0.3, 0.05), lookahead_s=(0.005, 0.01, 0.03))
     obs, _ = env.reset(seed=0)
     assert sum(episode_rewards(pol, env, obs)) == ro["return"]
     with pytest.raises(ValueError, match="action_init"):
         train("ppo", timesteps=64, out=str(tmp_path / "bad"), checkpoints=False, progress_bar=False, eval_freq=0,
               overrides=dict(n_steps=64, batch_size=64, action_init=[0.0, -2.0, -1.0]))
+
+
+def test_lin_schedules_are_rl_zoos_and_survive_save_and_load(tmp_path):
+    """``lin_<value>`` for learning_rate / clip_range (RL Zoo's linear schedule): value times the
+    progress remaining; a malformed string names its key; a model trained with one saves, records
+    the schedule in train.json and loads again."""
+    from agents.train import LinearSchedule, _hyper
+
+    *_, hyper = _hyper({"learning_rate": "lin_0.001", "clip_range": "lin_0.2", "n_epochs": 3})
+    lr, clip = hyper["learning_rate"], hyper["clip_range"]
+    assert isinstance(lr, LinearSchedule) and isinstance(clip, LinearSchedule) and hyper["n_epochs"] == 3
+    assert (lr(1.0), lr(0.25), lr(0.0)) == (0.001, 0.00025, 0.0) and clip(0.5) == 0.1
+    with pytest.raises(ValueError, match="learning_rate.*lin_x"):
+        _hyper({"learning_rate": "lin_x"})
+    with pytest.raises(ValueError, match="clip_range.*const_0.2"):
+        _hyper({"clip_range": "const_0.2"})
+    train("ppo", timesteps=128, seed=0, out=str(tmp_path), train_trials=["L-1_t1"], eval_trials=["L-1_t1"],
+          checkpoints=False, progress_bar=False, eval_freq=0,
+          overrides=dict(n_steps=64, batch_size=64, n_epochs=1, learning_rate="lin_0.001"))
+    saved = json.loads((tmp_path / "train.json").read_text())
+    assert saved["hyperparameters"]["learning_rate"] == "lin_0.001"
+    pol = LoadedPolicy(tmp_path)
+    assert isinstance(pol.model.learning_rate, LinearSchedule) and pol.model.learning_rate.initial == 0.001
+    action, _ = pol.predict(np.zeros(pol.model.observation_space.shape, np.float32), deterministic=True)
+    assert np.all(np.isfinite(action))
 
 
 def episode_rewards(pol, env, obs):
@@ -292,6 +335,16 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     with open(out3 / "results.csv", newline="") as fh:
         serial = list(csv.DictReader(fh))
     assert {key(r): r["return"] for r in serial} == {key(r): r["return"] for r in rows if r["controller"] == "ppo"}
+    # --seed-list trains and evaluates only the seeds named: seed 1 alone gives seed 1's rows
+    out5 = tmp_path / "seed1"
+    assert main(["--quick", "--seed-list", "1", "--out", str(out5), "--controllers", "ppo", "--prey-controllers", "",
+                 "--jobs", "1"]) == 0
+    with open(out5 / "results.csv", newline="") as fh:
+        only = list(csv.DictReader(fh))
+    assert {key(r): r["return"] for r in only} == {key(r): r["return"] for r in serial if r["seed"] == "1"}
+    assert sorted(p.name for p in (out5 / "policies").iterdir()) == ["ppo_s1"]
+    assert json.loads((out5 / "results.json").read_text())["settings"]["seeds"] == [1]
+    assert "seed 1;" in (out5 / "table.md").read_text()
 
 
 @pytest.mark.parametrize("env_id", [PREY, TRACK, "frogtongue/PreyStrike-v0", "frogtongue/TongueTrack-v0"])
