@@ -231,6 +231,33 @@ def test_lin_schedules_are_rl_zoos_and_survive_save_and_load(tmp_path):
     assert np.all(np.isfinite(action))
 
 
+def test_checkpoint_selection_scores_every_checkpoint_and_picks_by_training_return(tmp_path, capsys):
+    """benchmarks/checkpoint_selection.py (docs/policies.md): each checkpoint and the final policy
+    scored on the training and held-out trials; the pick is the best training return."""
+    import importlib.util
+
+    from agents.compare import rollout
+
+    folder = tmp_path / "policies" / "ppo_s0"
+    train("ppo", timesteps=512, seed=0, out=str(folder), progress_bar=False, eval_freq=0, n_envs=2,
+          overrides=dict(n_steps=64, batch_size=64, n_epochs=1))
+    spec = importlib.util.spec_from_file_location("checkpoint_selection", ROOT / "benchmarks" / "checkpoint_selection.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    steps = [c[0] for c in mod.candidates(folder, "ppo")]
+    assert steps == [128, 256, 384, 512, -1]
+    assert mod.main([str(tmp_path / "policies"), "--seeds", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = [ln.split() for ln in lines[1:6]]
+    assert [r[1] for r in rows] == ["128", "256", "384", "512", "final"]
+    best = max(rows, key=lambda r: float(r[2]))
+    assert f"steps {'final' if best[1] == 'final' else best[1]})" in lines[-2]
+    # the final row is the final policy's own held-out mean return
+    final = LoadedPolicy(folder)
+    want = np.mean([rollout(final, t, seed=0)["return"] for t in trials_by_id(["L-1_t3", "L-2_t3", "L-3_t3"])])
+    assert float(rows[-1][3]) == pytest.approx(want, abs=0.05)
+
+
 def episode_rewards(pol, env, obs):
     """Rewards of one episode of ``pol`` in ``env`` (from ``obs``)."""
     done = False
