@@ -14,7 +14,11 @@ results from such a file instead of running it (refused unless its budget is the
 
     python benchmarks/fit_restarts.py [--family mallett-2001] [--trials L-1_t1,...] [--no-scipy] [--json FILE]
         [--seeds 0,1,2] [--population N --generations N --restarts N --polish N]  (default: the fit's defaults)
-        [--write-scipy-reference FILE | --scipy-reference FILE]
+        [--write-scipy-reference FILE | --scipy-reference FILE] [--scipy-seed S]
+
+``--scipy-seed S`` compares every fit seed with scipy's run of seed S (default: scipy runs with each
+fit's own seed), e.g. ``--seeds 0,1,2,3 --scipy-seed 0 --scipy-reference FILE``: how often fits of
+other seeds reach the stored seed-0 result.
 """
 
 from __future__ import annotations
@@ -69,6 +73,7 @@ def main() -> None:
     ap.add_argument("--json", default=None)
     ap.add_argument("--write-scipy-reference", default=None, metavar="FILE")
     ap.add_argument("--scipy-reference", default=None, metavar="FILE")
+    ap.add_argument("--scipy-seed", type=int, default=None, help="scipy's seed for every fit (default: the fit's)")
     a = ap.parse_args()
     stored = None
     if a.scipy_reference:
@@ -97,15 +102,16 @@ def main() -> None:
                 f"{r.elapsed_s:6.1f}")
         if not a.no_scipy:
             budget = int(a.scipy_factor * r.evaluations)
+            scipy_seed = seed if a.scipy_seed is None else a.scipy_seed
             if stored is not None:
                 ref = stored["trials"].get(tr.id)
-                if ref is None or stored["budget"] != budget or seed != stored["seed"]:
-                    raise SystemExit(f"{a.scipy_reference}: no result for {tr.id} at budget {budget}, seed {seed} "
+                if ref is None or stored["budget"] != budget or scipy_seed != stored["seed"]:
+                    raise SystemExit(f"{a.scipy_reference}: no result for {tr.id} at budget {budget}, seed {scipy_seed} "
                                      f"(it has budget {stored['budget']}, seed {stored['seed']}); regenerate: "
                                      f"{REFERENCE_COMMAND}")
                 s = dict(ref, elapsed_s=float("nan"))
             else:
-                s = scipy_fit(tr, budget, seed)
+                s = scipy_fit(tr, budget, scipy_seed)
                 s["plant_digest"] = plant_digest(tr)
             row["scipy"] = s
             line += f" {s['score']:7.4f} {s['evaluations']:8d} {s['elapsed_s']:7.1f} {'yes' if r.score >= s['score'] else 'NO':>8}"
@@ -124,9 +130,10 @@ def main() -> None:
         import scipy
 
         budgets = {int(a.scipy_factor * r["evaluations"]) for r in rows}
-        if len(budgets) != 1 or len(seeds) != 1:
-            raise SystemExit("--write-scipy-reference needs one seed and one fit budget")
-        ref = {"command": REFERENCE_COMMAND, "scipy": scipy.__version__, "budget": budgets.pop(), "seed": seeds[0],
+        if len(budgets) != 1 or (len(seeds) != 1 and a.scipy_seed is None):
+            raise SystemExit("--write-scipy-reference needs one scipy seed and one fit budget")
+        ref = {"command": REFERENCE_COMMAND, "scipy": scipy.__version__, "budget": budgets.pop(),
+               "seed": seeds[0] if a.scipy_seed is None else a.scipy_seed,
                "settings": "differential_evolution(popsize=8, maxiter=ceil(budget / 48) - 1, polish=False, tol=0, "
                            "atol=0, mutation=(0.5, 1.0), recombination=0.7) on fit.objective, paper bounds",
                "trials": {r["trial"]: {k: r["scipy"][k] for k in ("score", "x", "evaluations", "plant_digest")}
