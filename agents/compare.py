@@ -671,8 +671,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
         prey_trained = "" if load or not prey_learned else "; " + " / ".join(
             f"{x.upper() if x != 'crossq' else 'CrossQ'} {b['prey_' + x + '_steps']}" for x in prey_learned) \
             + " env steps per seed"
-        prey_header = (f"{PREY}: {b['prey_episodes']} fresh prey per seed, {seeds_text(prey_seed_list)}{prey_trained}; "
-                       "mean ± 95 % CI over seeds")
+        prey_header = (f"{PREY}: {b['prey_episodes']} fresh prey per seed, {seeds_text(prey_seed_list)}"
+                       f"{prey_trained}; mean ± 95 % CI over seeds")
         prey_table = format_table(prey_summary, PREY_COLS)
         prey_iqm_table = stats.format_iqm_table(prey_iqm, {"return": "IQM return", "success": "IQM success"},
                                                 {"return": "{:.1f}", "success": "{:.2f}"})
@@ -754,7 +754,8 @@ def main(argv=None) -> int:
                                  ("crossq", a.crossq_config)) if v}
     if a.seeds < 1:
         p.error("--seeds: must be >= 1")
-    run(a.out, quick=a.quick, seeds=a.seed_list if a.seed_list is not None else a.seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
+    seeds = a.seed_list if a.seed_list is not None else a.seeds
+    run(a.out, quick=a.quick, seeds=seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
         configs=configs, prey_controllers=prey_ctrl, fit_cache=a.fit_cache)
     return 0
 

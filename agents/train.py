@@ -169,8 +169,11 @@ def _schedule(key: str, value):
             return LinearSchedule(float(value[4:]))
         except ValueError:
             raise ValueError(f"{key}: a linear schedule is lin_<number>, got {value!r}") from None
-    if isinstance(value, str):
-        raise ValueError(f"{key}: a number or lin_<number>, got {value!r}")
+    if isinstance(value, str):  # PyYAML reads 1e-3 (no dot) as a string
+        try:
+            return float(value)
+        except ValueError:
+            raise ValueError(f"{key}: a number or lin_<number>, got {value!r}") from None
     return value
 
 
@@ -350,7 +353,8 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         venv.save(str(out_dir / "vecnormalize.pkl"))
     info = {"algo": algo, "env": env_id, "timesteps": timesteps, "seed": seed, "n_envs": n_envs,
             "train_trials": list(train_trials or []), "eval_trials": list(eval_trials or []),
-            "hyperparameters": {k: (repr(v) if k == "policy_kwargs" or isinstance(v, LinearSchedule) else v) for k, v in hyper.items()},
+            "hyperparameters": {k: (repr(v) if k == "policy_kwargs" or isinstance(v, LinearSchedule) else v)
+                                for k, v in hyper.items()},
             "env_kwargs": extra, "action_init": action_init, "residual": spec,
             "residual_fit_seed": seed if spec is not None else None,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}

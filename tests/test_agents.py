@@ -220,6 +220,7 @@ def test_lin_schedules_are_rl_zoos_and_survive_save_and_load(tmp_path):
         _hyper({"learning_rate": "lin_x"})
     with pytest.raises(ValueError, match="clip_range.*const_0.2"):
         _hyper({"clip_range": "const_0.2"})
+    assert _hyper({"learning_rate": "1e-3"})[-1]["learning_rate"] == 0.001  # PyYAML's reading of 1e-3
     train("ppo", timesteps=128, seed=0, out=str(tmp_path), train_trials=["L-1_t1"], eval_trials=["L-1_t1"],
           checkpoints=False, progress_bar=False, eval_freq=0,
           overrides=dict(n_steps=64, batch_size=64, n_epochs=1, learning_rate="lin_0.001"))
