@@ -23,8 +23,11 @@ from frogtongue import InputError
 ENV_IDS = sorted(i for i in gym.registry if i.startswith("frogtongue/"))
 N_VEC = 3
 
-SPECIAL = [np.nan, np.inf, -np.inf, 1e38, -1e38, np.finfo(np.float32).max, -np.finfo(np.float32).max,
-           np.finfo(np.float32).tiny, 1e-45, -1e-45, 0.0, -0.0, 1.0, -1.0, 2.0, -2.0, 0.5]
+# As the float32 values they are (1e38 and 1e-45 are not float32 numbers, so their float32 neighbours:
+# hypothesis rejects an array element that changes when stored).
+SPECIAL = [float(np.float32(v)) for v in (np.nan, np.inf, -np.inf, 1e38, -1e38, np.finfo(np.float32).max,
+                                          -np.finfo(np.float32).max, np.finfo(np.float32).tiny, 1e-45, -1e-45,
+                                          0.0, -0.0, 1.0, -1.0, 2.0, -2.0, 0.5)]
 FLOATS32 = st.one_of(st.sampled_from(SPECIAL), st.floats(width=32, allow_nan=True, allow_infinity=True,
                                                          allow_subnormal=True))
 
