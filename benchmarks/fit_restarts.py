@@ -90,6 +90,7 @@ def main() -> None:
             f"{'flip':>5} {'fit s':>6}" + ("" if a.no_scipy else f" {'scipy':>7} {'rollouts':>8} {'scipy s':>7} {'>= scipy':>8}"))
     print(head)
     rows = []
+    scipy_runs: dict = {}  # (trial, budget, scipy seed) -> result: with --scipy-seed, one run serves every fit seed
     for tr, seed in [(tr, s) for tr in trials for s in seeds]:
         r = fit.fit_trial(tr, population=a.population, generations=a.generations, restarts=a.restarts,
                           polish_evaluations=a.polish, seed=seed, progress=False)
@@ -111,8 +112,10 @@ def main() -> None:
                                      f"{REFERENCE_COMMAND}")
                 s = dict(ref, elapsed_s=float("nan"))
             else:
-                s = scipy_fit(tr, budget, scipy_seed)
-                s["plant_digest"] = plant_digest(tr)
+                key = (tr.id, budget, scipy_seed)
+                if key not in scipy_runs:
+                    scipy_runs[key] = dict(scipy_fit(tr, budget, scipy_seed), plant_digest=plant_digest(tr))
+                s = scipy_runs[key]
             row["scipy"] = s
             line += f" {s['score']:7.4f} {s['evaluations']:8d} {s['elapsed_s']:7.1f} {'yes' if r.score >= s['score'] else 'NO':>8}"
         print(line, flush=True)
