@@ -244,6 +244,79 @@ pub(crate) fn ldlt_solve_n(a: &[f64], b: &mut [f64], n: usize) {
     }
 }
 
+/// Run `$body` with `$i` bound to each of 0, 1, …, `$n` − 1 in turn, as straight-line code (up
+/// to 12: the caller asserts it), so each copy sees its index as a constant.
+macro_rules! each_below_12 {
+    ($n:expr, |$i:ident| $body:expr) => {{
+        each_below_12!(@ $n, $i, $body, 0 1 2 3 4 5 6 7 8 9 10 11)
+    }};
+    (@ $n:expr, $i:ident, $body:expr, $($k:literal)*) => {{
+        $(
+            let $i: usize = $k;
+            if $i < $n {
+                $body
+            }
+        )*
+    }};
+}
+
+/// [`ldlt_factor_n`] for a compile-time size N ≤ 12, as straight-line code: the same operations
+/// in the same order on each entry, so the same bits, without the loop control (LLVM unrolls
+/// the triangular loops only partly) and with every pivot tested at once at the end (the
+/// factorization goes on through a bad pivot, leaving garbage, as a false return allows).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops: the operation order of the runtime-size form
+pub(crate) fn ldlt_factor_fixed<const N: usize>(a: &mut [[f64; N]; N]) -> bool {
+    const { assert!(N <= 12, "ldlt_factor_fixed unrolls at most 12 columns") };
+    // d > 0 and finite (false for NaN) ⇔ its bits, as an unsigned integer, lie in
+    // [1, 0x7FEF_FFFF_FFFF_FFFF] (+0 → 0; +∞ and NaNs above; negative numbers have bit 63 set):
+    // bits − 1 (wrapping) below 0x7FEF_FFFF_FFFF_FFFF, so the largest over the pivots decides.
+    let mut worst = 0u64;
+    each_below_12!(N, |j| {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= a[j][k] * a[j][k] * a[k][k];
+        }
+        worst = worst.max(d.to_bits().wrapping_sub(1));
+        a[j][j] = d;
+        let inv_d = 1.0 / d;
+        for i in (j + 1)..N {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= a[i][k] * a[j][k] * a[k][k];
+            }
+            a[i][j] = s * inv_d;
+        }
+    });
+    worst < 0x7FEF_FFFF_FFFF_FFFF
+}
+
+/// [`ldlt_solve_n`] for factors from [`ldlt_factor_fixed`] (the same operations in the same
+/// order, straight-line code).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops: the operation order of the runtime-size form
+pub(crate) fn ldlt_solve_fixed<const N: usize>(a: &[[f64; N]; N], b: &mut [f64; N]) {
+    const { assert!(N <= 12, "ldlt_solve_fixed unrolls at most 12 rows") };
+    each_below_12!(N, |i| {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[i][k] * b[k];
+        }
+        b[i] = s;
+    });
+    for i in 0..N {
+        b[i] /= a[i][i];
+    }
+    each_below_12!(N, |r| {
+        let i = N - 1 - r;
+        let mut s = b[i];
+        for k in (i + 1)..N {
+            s -= a[k][i] * b[k];
+        }
+        b[i] = s;
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -264,6 +337,65 @@ mod tests {
                 assert!((x[i] - want[i]).abs() < 1e-12, "n={n} i={i}");
             }
         }
+    }
+
+    /// The fixed-size factor and solve of an N×N matrix against the runtime-size ones, bit for
+    /// bit (an SPD matrix), and the pivot test on every kind of bad pivot.
+    fn fixed_matches_runtime_size<const N: usize>() {
+        let b: Vec<f64> = (0..N * N).map(|k| ((k * 7 + 3) as f64 * 0.37).sin()).collect();
+        let mut flat = vec![0.0; N * N];
+        for i in 0..N {
+            for j in 0..N {
+                flat[i * N + j] =
+                    (0..N).map(|k| b[i * N + k] * b[j * N + k]).sum::<f64>() + if i == j { 0.5 } else { 0.0 };
+            }
+        }
+        let rhs: Vec<f64> = (0..N).map(|i| (i as f64 * 1.3).cos()).collect();
+        let to_fixed =
+            |flat: &[f64]| -> [[f64; N]; N] { core::array::from_fn(|i| core::array::from_fn(|j| flat[i * N + j])) };
+        let mut fixed = to_fixed(&flat);
+        let mut x_fixed: [f64; N] = core::array::from_fn(|i| rhs[i]);
+        let mut x = rhs.clone();
+        assert!(ldlt_factor_n(&mut flat, N) && ldlt_factor_fixed(&mut fixed));
+        ldlt_solve_n(&flat, &mut x, N);
+        ldlt_solve_fixed(&fixed, &mut x_fixed);
+        assert_eq!(
+            fixed.as_flattened().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            flat.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(x_fixed.map(f64::to_bits).to_vec(), x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        // A bad last pivot: zero, negative, ±∞, NaN, −0; and the smallest positive values pass.
+        for (bad, ok) in [
+            (0.0, false),
+            (-1e-300, false),
+            (f64::INFINITY, false),
+            (f64::NEG_INFINITY, false),
+            (f64::NAN, false),
+            (-0.0, false),
+            (f64::MIN_POSITIVE, true),
+            (5e-324, true),
+            (f64::MAX, true),
+        ] {
+            let mut diag = vec![0.0; N * N];
+            for i in 0..N {
+                diag[i * N + i] = if i == N - 1 { bad } else { 1.0 };
+            }
+            let mut fixed = to_fixed(&diag);
+            assert_eq!(ldlt_factor_fixed(&mut fixed), ok, "N={N} pivot {bad}");
+            assert_eq!(ldlt_factor_n(&mut diag, N), ok, "N={N} pivot {bad}");
+        }
+    }
+
+    #[test]
+    fn fixed_size_factor_and_solve_match_the_runtime_size_ones_bit_for_bit() {
+        fixed_matches_runtime_size::<1>();
+        fixed_matches_runtime_size::<2>();
+        fixed_matches_runtime_size::<3>();
+        fixed_matches_runtime_size::<5>();
+        fixed_matches_runtime_size::<7>();
+        fixed_matches_runtime_size::<9>();
+        fixed_matches_runtime_size::<11>();
+        fixed_matches_runtime_size::<12>();
     }
 
     #[test]

@@ -13,11 +13,11 @@ use crate::chain::{with_const_n, Chain, Kinematics};
 use crate::contact::Limit;
 use crate::error::{InputError, ParameterError};
 use crate::hyoid::Hyoid;
-use crate::linalg::{cholesky_solve_in_place, ldlt_factor_n, ldlt_solve_n};
+use crate::linalg::{cholesky_solve_in_place, ldlt_factor_fixed, ldlt_factor_n, ldlt_solve_fixed, ldlt_solve_n};
 use crate::mouth::{ContactScratch, Mouth};
 use crate::muscle::{activation_rate, Muscle, MuscleOutput};
 use crate::params::PlantParams;
-use crate::soft::{AxialOutput, Soft};
+use crate::soft::{AxialOutput, Layout, Soft, TongueSoft};
 use crate::soft_contact::SoftContactScratch;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -311,9 +311,10 @@ impl Model {
 
     /// The forces of a plant with soft segments, for the soft kinematics already in `s.kin`.
     fn soft_forces_after_kinematics(&self, soft: &Soft, y: &[f64], s: &mut Scratch, which: Forces) {
-        with_const_n!(self.n_segments(), |n| self.soft_forces_after_kinematics_n::<true>(
+        with_const_n!(self.n_segments(), |n| self.soft_forces_after_kinematics_n::<true, _>(
             n,
             soft.len(),
+            &soft.index[..n],
             soft,
             y,
             s,
@@ -321,13 +322,15 @@ impl Model {
         ))
     }
 
-    /// [`Model::soft_forces_after_kinematics`] for `n` segments; `RECORD` as for the rigid
-    /// chain's [`Model::forces_after_kinematics_n`].
+    /// [`Model::soft_forces_after_kinematics`] for `n` segments, `ns` of them soft as `layout`
+    /// says; `RECORD` as for the rigid chain's [`Model::forces_after_kinematics_n`].
     #[inline(always)]
-    fn soft_forces_after_kinematics_n<const RECORD: bool>(
+    #[allow(clippy::too_many_arguments)]
+    fn soft_forces_after_kinematics_n<const RECORD: bool, L: Layout>(
         &self,
         n: usize,
         ns: usize,
+        layout: L,
         soft: &Soft,
         y: &[f64],
         s: &mut Scratch,
@@ -362,7 +365,7 @@ impl Model {
                 let gl = &mut s.dl_dlen[j * ns..(j + 1) * ns];
                 let shift = if hyoid_muscle == Some(j) { s.hyoid_offset_m } else { Vector2::zeros() };
                 let mut dir = Vector2::zeros();
-                let length = mus.path_soft_n(n, &s.kin, soft, shift, g, gl, &mut dir);
+                let length = mus.path_soft_n(n, &s.kin, soft, layout, shift, g, gl, &mut dir);
                 let mut velocity: f64 = g.iter().zip(u).map(|(a, b)| a * b).sum::<f64>()
                     + gl.iter().zip(rate).map(|(a, b)| a * b).sum::<f64>();
                 if hyoid_muscle == Some(j) {
@@ -384,34 +387,82 @@ impl Model {
                 contact.apply::<RECORD>(&s.kin, u, soft, &mut s.soft_contact, &mut s.contact, &mut s.gen_force[..nc]);
             }
         }
-        soft.add_bias_and_gravity_n(&self.chain, n, &mut s.kin, &mut s.gen_force[..nc]);
+        soft.add_bias_and_gravity_n(&self.chain, n, ns, layout, &mut s.kin, &mut s.gen_force[..nc]);
     }
 
     /// dy/dt of a plant with soft segments (the loaded inputs).
     ///
-    /// Specialized on the chain size, and on the number of soft segments where every segment
-    /// but the jaw is soft (every soft preset), so the N = 2n − 1 mass matrix is factored by
-    /// unrolled code; other layouts take the runtime size.
+    /// Where every segment but the jaw is soft (every soft preset: the [`TongueSoft`] layout),
+    /// specialized on the chain size with the layout and every size a compile-time constant
+    /// ([`Model::soft_derivative_fixed`]); other layouts take the chain size as a constant and
+    /// look the layout up at run time.
     fn soft_derivative(&self, soft: &Soft, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
+        let n = self.n_segments();
+        if soft.is_tongue_soft() {
+            match n {
+                2 => return self.soft_derivative_fixed::<2, 1, 3>(soft, y, s, dy),
+                3 => return self.soft_derivative_fixed::<3, 2, 5>(soft, y, s, dy),
+                4 => return self.soft_derivative_fixed::<4, 3, 7>(soft, y, s, dy),
+                5 => return self.soft_derivative_fixed::<5, 4, 9>(soft, y, s, dy),
+                6 => return self.soft_derivative_fixed::<6, 5, 11>(soft, y, s, dy),
+                _ => {}
+            }
+        }
         let ns = soft.len();
-        with_const_n!(self.n_segments(), |n| if ns + 1 == n {
-            self.soft_derivative_n(n, n - 1, soft, y, s, dy)
-        } else {
-            self.soft_derivative_n(n, ns, soft, y, s, dy)
-        })
+        with_const_n!(n, |n| self.soft_derivative_n(n, ns, soft, y, s, dy))
     }
 
+    /// [`Model::soft_derivative`] for the [`TongueSoft`] layout of `N` segments, `NS` = N − 1 of
+    /// them soft, `NC` = N + NS coordinates: the same steps as [`Model::soft_derivative_n`] with
+    /// every size and the layout known, the mass matrix in a fixed-size array on the stack and
+    /// factored and solved by straight-line code ([`ldlt_factor_fixed`]; `s.mass` is not used).
+    #[inline(always)]
+    fn soft_derivative_fixed<const N: usize, const NS: usize, const NC: usize>(
+        &self,
+        soft: &Soft,
+        y: &[f64],
+        s: &mut Scratch,
+        dy: &mut [f64],
+    ) {
+        const { assert!(NS + 1 == N && NC == N + NS) };
+        let m = self.n_muscles();
+        let l0 = 2 * N + m;
+        let (len, rate) = (&y[l0..l0 + NS], &y[l0 + NS..l0 + 2 * NS]);
+        soft.kinematics_n::<false, _>(&self.chain, N, TongueSoft, &y[..N], &y[N..2 * N], len, rate, &mut s.kin);
+        // The lower triangle only (what the factorization reads); the zeros above it are never read.
+        let mut mass = [[0.0; NC]; NC];
+        soft.mass_matrix_n::<false, _>(&self.chain, N, NS, TongueSoft, &s.kin, mass.as_flattened_mut());
+        let ok = ldlt_factor_fixed(&mut mass);
+        self.soft_forces_after_kinematics_n::<false, _>(N, NS, TongueSoft, soft, y, s, Forces::ALL);
+        dy[..N].copy_from_slice(&y[N..2 * N]);
+        dy[l0..l0 + NS].copy_from_slice(rate);
+        let acc: &mut [f64; NC] = (&mut s.gen_force[..NC]).try_into().expect("NC generalized forces");
+        if ok {
+            ldlt_solve_fixed(&mass, acc);
+            dy[N..2 * N].copy_from_slice(&acc[..N]);
+            dy[l0 + NS..l0 + 2 * NS].copy_from_slice(&acc[N..]);
+        } else {
+            dy[N..2 * N].iter_mut().for_each(|v| *v = f64::NAN);
+            dy[l0 + NS..l0 + 2 * NS].iter_mut().for_each(|v| *v = f64::NAN);
+        }
+        for (j, mus) in self.muscles.iter().enumerate() {
+            dy[2 * N + j] = activation_rate(&mus.activation, s.muscle[j].excitation, y[2 * N + j]);
+        }
+    }
+
+    /// [`Model::soft_derivative`] for `n` segments, `ns` of them soft, any layout.
     #[inline(always)]
     fn soft_derivative_n(&self, n: usize, ns: usize, soft: &Soft, y: &[f64], s: &mut Scratch, dy: &mut [f64]) {
         let m = self.n_muscles();
         let (l0, nc) = (2 * n + m, n + ns);
         let (len, rate) = (&y[l0..l0 + ns], &y[l0 + ns..l0 + 2 * ns]);
-        soft.kinematics_n::<false>(&self.chain, n, &y[..n], &y[n..2 * n], len, rate, &mut s.kin);
+        let layout = &soft.index[..n];
+        soft.kinematics_n::<false, _>(&self.chain, n, layout, &y[..n], &y[n..2 * n], len, rate, &mut s.kin);
         // As for the rigid chain: the mass matrix and its factorization first, to overlap with
         // the force evaluation.
-        soft.mass_matrix_n::<false>(&self.chain, n, ns, &s.kin, &mut s.mass);
+        soft.mass_matrix_n::<false, _>(&self.chain, n, ns, layout, &s.kin, &mut s.mass);
         let ok = ldlt_factor_n(&mut s.mass, nc);
-        self.soft_forces_after_kinematics_n::<false>(n, ns, soft, y, s, Forces::ALL);
+        self.soft_forces_after_kinematics_n::<false, _>(n, ns, layout, soft, y, s, Forces::ALL);
         dy[..n].copy_from_slice(&y[n..2 * n]);
         dy[l0..l0 + ns].copy_from_slice(rate);
         if ok {

@@ -10,7 +10,7 @@ use nalgebra::Vector2;
 use crate::chain::{cross, Kinematics};
 use crate::linalg::F2;
 use crate::params::{Activation, ForceLength, ForceVelocity, MuscleParams, Passive, PlantParams, Side};
-use crate::soft::Soft;
+use crate::soft::{Layout, Soft, TongueSoft};
 
 /// Adds `share · ∂|b − a|/∂q` to `dl_dq` for the span a→b (bodies and places) of length `len`
 /// and unit vector `e` (nothing for a degenerate span). `∂|b − a|/∂q_r = e·(perp(b − p_r)[r <
@@ -39,12 +39,13 @@ fn add_span_gradient(
 
 /// Adds `share · ∂|b − a|/∂ℓ_j` for every soft segment j to `dl_dlen`, for the span a→b
 /// (bodies and reference positions along their axes) of length `len` and unit vector `e`
-/// (nothing for a degenerate span), as [`Muscle::length_gradient`] does.
+/// (nothing for a degenerate span), as [`Muscle::length_gradient`] does; `layout` says which
+/// segments are soft.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn add_span_length_gradient(
+fn add_span_length_gradient<L: Layout>(
     k: &Kinematics,
-    soft: &Soft,
+    (soft, layout): (&Soft, L),
     a: (usize, f64),
     b: (usize, f64),
     len: f64,
@@ -58,9 +59,9 @@ fn add_span_length_gradient(
         // ends alike (e_s − e_s = 0 exactly, as the sum over every segment adds there).
         let (lo, hi) = (a.0.min(b.0).saturating_sub(1), a.0.max(b.0));
         for s in lo..hi {
-            if let Some(j) = soft.index[s] {
-                let db = soft.point_length_partial(k, b.0, b.1, j);
-                let da = soft.point_length_partial(k, a.0, a.1, j);
+            if let Some(j) = layout.soft_index(s) {
+                let db = soft.segment_length_partial(k, b.0, b.1, s, j);
+                let da = soft.segment_length_partial(k, a.0, a.1, s, j);
                 dl_dlen[j] += share * e.dot(&(db - da));
             }
         }
@@ -266,12 +267,13 @@ impl Muscle {
         if self.via.len() > 1 {
             return self.path_reference_any::<SHIFT>(n, k, shift, dl_dq, origin_dir);
         }
-        let none = (None, &mut [][..]);
+        // No soft segments (`SOFT` false): the layout's type is only a placeholder.
+        let none = (None::<(&Soft, TongueSoft)>, &mut [][..]);
         match self.heads.len() {
-            1 => self.path_fixed::<1, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
-            2 => self.path_fixed::<2, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
-            3 => self.path_fixed::<3, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
-            4 => self.path_fixed::<4, SHIFT, false>(n, k, shift, dl_dq, origin_dir, none),
+            1 => self.path_fixed::<1, SHIFT, false, _>(n, k, shift, dl_dq, origin_dir, none),
+            2 => self.path_fixed::<2, SHIFT, false, _>(n, k, shift, dl_dq, origin_dir, none),
+            3 => self.path_fixed::<3, SHIFT, false, _>(n, k, shift, dl_dq, origin_dir, none),
+            4 => self.path_fixed::<4, SHIFT, false, _>(n, k, shift, dl_dq, origin_dir, none),
             _ => self.path_reference_any::<SHIFT>(n, k, shift, dl_dq, origin_dir),
         }
     }
@@ -279,25 +281,26 @@ impl Muscle {
     /// [`Muscle::path_shifted_n`] for soft kinematics, with the length gradient of
     /// [`Muscle::length_gradient`] (`∂L_M/∂ℓ`, one per soft segment, into `dl_dlen`) from the
     /// same pass over the path: the same spans, unit vectors and sums as the two calls give, so
-    /// the same bits.
+    /// the same bits. `layout` says which segments are soft (`&soft.index`, or [`TongueSoft`]).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn path_soft_n(
+    pub(crate) fn path_soft_n<L: Layout>(
         &self,
         n: usize,
         k: &Kinematics,
         soft: &Soft,
+        layout: L,
         shift: Vector2<f64>,
         dl_dq: &mut [f64],
         dl_dlen: &mut [f64],
         origin_dir: &mut Vector2<f64>,
     ) -> f64 {
-        let with = (Some(soft), dl_dlen);
+        let with = (Some((soft, layout)), dl_dlen);
         match (self.via.len(), self.heads.len()) {
-            (0 | 1, 1) => self.path_fixed::<1, true, true>(n, k, shift, dl_dq, origin_dir, with),
-            (0 | 1, 2) => self.path_fixed::<2, true, true>(n, k, shift, dl_dq, origin_dir, with),
-            (0 | 1, 3) => self.path_fixed::<3, true, true>(n, k, shift, dl_dq, origin_dir, with),
-            (0 | 1, 4) => self.path_fixed::<4, true, true>(n, k, shift, dl_dq, origin_dir, with),
+            (0 | 1, 1) => self.path_fixed::<1, true, true, _>(n, k, shift, dl_dq, origin_dir, with),
+            (0 | 1, 2) => self.path_fixed::<2, true, true, _>(n, k, shift, dl_dq, origin_dir, with),
+            (0 | 1, 3) => self.path_fixed::<3, true, true, _>(n, k, shift, dl_dq, origin_dir, with),
+            (0 | 1, 4) => self.path_fixed::<4, true, true, _>(n, k, shift, dl_dq, origin_dir, with),
             _ => {
                 let length = self.path_reference_any::<true>(n, k, shift, dl_dq, origin_dir);
                 self.length_gradient(k, soft, shift, with.1);
@@ -319,14 +322,14 @@ impl Muscle {
     /// length gradient) it also adds each span's `∂/∂ℓ` as [`Muscle::length_gradient`] does, in
     /// the same order.
     #[inline(always)]
-    fn path_fixed<const NH: usize, const SHIFT: bool, const SOFT: bool>(
+    fn path_fixed<const NH: usize, const SHIFT: bool, const SOFT: bool, L: Layout>(
         &self,
         n: usize,
         k: &Kinematics,
         shift: Vector2<f64>,
         dl_dq: &mut [f64],
         origin_dir: &mut Vector2<f64>,
-        soft: (Option<&Soft>, &mut [f64]),
+        soft: (Option<(&Soft, L)>, &mut [f64]),
     ) -> f64 {
         let dl_dq = &mut dl_dq[..n];
         let joint = &k.joint_m[..n];

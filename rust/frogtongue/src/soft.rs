@@ -80,6 +80,36 @@ pub struct AxialOutput {
     pub stop_force_n: f64,
 }
 
+/// Which segments are soft, as the kernels look it up: segment i's index among the soft
+/// segments (`Soft::index[i]`), or None for a rigid segment.
+///
+/// The kernels are generic over it so that the common layout, [`TongueSoft`], is known at
+/// compile time: its lookups fold away in unrolled loops (no loads, no bounds checks, no
+/// branches on the layout); a `&[Option<usize>]` (the `index` of a [`Soft`]) serves any other.
+/// Both give the same bits: only where the arithmetic happens changes, never what it is.
+pub(crate) trait Layout: Copy {
+    fn soft_index(self, segment: usize) -> Option<usize>;
+}
+
+impl Layout for &[Option<usize>] {
+    #[inline(always)]
+    fn soft_index(self, segment: usize) -> Option<usize> {
+        self[segment]
+    }
+}
+
+/// The layout of every soft preset: the jaw (segment 0) rigid, every tongue segment i ≥ 1 soft,
+/// soft segment i − 1.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TongueSoft;
+
+impl Layout for TongueSoft {
+    #[inline(always)]
+    fn soft_index(self, segment: usize) -> Option<usize> {
+        segment.checked_sub(1)
+    }
+}
+
 impl Axial {
     /// Moment of inertia about the centre of mass at stretch `lam`, and its derivative in ℓ.
     #[inline]
@@ -149,6 +179,8 @@ pub struct Soft {
     pub index: Vec<Option<usize>>,
     /// The mouth's contacts for soft kinematics (None without a mouth).
     pub contact: Option<SoftContact>,
+    /// Whether `index` is the [`TongueSoft`] layout (every soft preset's).
+    tongue_soft: bool,
 }
 
 impl Soft {
@@ -190,7 +222,8 @@ impl Soft {
             });
         }
         let contact = crate::mouth::Mouth::from_params(p).map(|m| SoftContact::new(&m));
-        (!axial.is_empty()).then_some(Self { axial, index, contact })
+        let tongue_soft = index.iter().enumerate().all(|(i, j)| *j == TongueSoft.soft_index(i));
+        (!axial.is_empty()).then_some(Self { axial, index, contact, tongue_soft })
     }
 
     #[inline]
@@ -203,29 +236,36 @@ impl Soft {
         self.axial.is_empty()
     }
 
+    /// Whether the segments are soft as [`TongueSoft`] says (the jaw rigid, the tongue soft).
+    #[inline]
+    pub(crate) fn is_tongue_soft(&self) -> bool {
+        self.tongue_soft
+    }
+
     /// Kinematics of the mixed chain: angles `q`, rates `u` (n each), soft lengths `len` and
     /// their rates `rate` (one per soft segment). Fills every field of `k`, the soft ones
     /// included.
     pub fn kinematics(&self, chain: &Chain, q: &[f64], u: &[f64], len: &[f64], rate: &[f64], k: &mut Kinematics) {
-        with_const_n!(chain.n(), |n| self.kinematics_n::<true>(chain, n, q, u, len, rate, k))
+        with_const_n!(chain.n(), |n| self.kinematics_n::<true, _>(chain, n, &self.index[..n], q, u, len, rate, k))
     }
 
-    /// [`Soft::kinematics`] for `n` segments (a constant in the specialized derivative). With
-    /// `ALL = false` it skips what the equations of motion do not use (absolute angles and
-    /// centre-of-mass velocities, left as they were).
+    /// [`Soft::kinematics`] for `n` segments soft as `layout` says (constants in the specialized
+    /// derivative). With `ALL = false` it skips what the equations of motion do not use
+    /// (absolute angles and centre-of-mass velocities, left as they were).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn kinematics_n<const ALL: bool>(
+    pub(crate) fn kinematics_n<const ALL: bool, L: Layout>(
         &self,
         chain: &Chain,
         n: usize,
+        layout: L,
         q: &[f64],
         u: &[f64],
         len: &[f64],
         rate: &[f64],
         k: &mut Kinematics,
     ) {
-        let (q, u, segs, index) = (&q[..n], &u[..n], &chain.segments[..n], &self.index[..n]);
+        let (q, u, segs, axial) = (&q[..n], &u[..n], &chain.segments[..n], &self.axial[..len.len()]);
         let theta_out = &mut k.theta_rad[..n];
         let omega_out = &mut k.omega_rad_s[..n];
         let cos_out = &mut k.cos[..n];
@@ -268,9 +308,9 @@ impl Soft {
             sin_out[i] = s;
             let seg = &segs[i];
             let e = Vector2::new(c, s);
-            let (l, v, lam, thin) = match index[i] {
+            let (l, v, lam, thin) = match layout.soft_index(i) {
                 Some(j) => {
-                    let ax = &self.axial[j];
+                    let ax = &axial[j];
                     let lam = len[j] * ax.inv_reference_length;
                     let il = 1.0 / lam;
                     soft_inertia[i] = ax.inertias(lam, il);
@@ -292,7 +332,7 @@ impl Soft {
             if ALL {
                 // ċ_k = perp(ω_k c_k − Σ_{r≤k} u_r p_r) + Σ_{j<k} v_j e_j + f_k v_k e_k.
                 moment += p * u[i];
-                let own = if index[i].is_some() { e * (v * lc.x / l) } else { Vector2::zeros() };
+                let own = if layout.soft_index(i).is_some() { e * (v * lc.x / l) } else { Vector2::zeros() };
                 com_vel[i] = perp(com[i] * omega - moment) + axial_vel[i] + own;
             }
             axial_vel[i + 1] = axial_vel[i] + e * v;
@@ -326,23 +366,24 @@ impl Soft {
     /// O(N²), allocation-free; [`Soft::mass_matrix_reference`] (the partial velocities summed
     /// segment by segment) is what tests compare it with.
     pub fn mass_matrix(&self, chain: &Chain, k: &Kinematics, m: &mut [f64]) {
-        with_const_n!(chain.n(), |n| self.mass_matrix_n::<true>(chain, n, self.len(), k, m))
+        with_const_n!(chain.n(), |n| self.mass_matrix_n::<true, _>(chain, n, self.len(), &self.index[..n], k, m))
     }
 
-    /// [`Soft::mass_matrix`] for `n` segments, `ns` of them soft (`self.len()`; constants in
-    /// the specialized derivative); without `FULL` only the lower triangle is written (what the
-    /// factorization reads).
+    /// [`Soft::mass_matrix`] for `n` segments, `ns` of them soft (`self.len()`) as `layout` says
+    /// (constants in the specialized derivative); without `FULL` only the lower triangle is
+    /// written (what the factorization reads).
     #[inline(always)]
-    pub(crate) fn mass_matrix_n<const FULL: bool>(
+    pub(crate) fn mass_matrix_n<const FULL: bool, L: Layout>(
         &self,
         chain: &Chain,
         n: usize,
         ns: usize,
+        layout: L,
         k: &Kinematics,
         m: &mut [f64],
     ) {
         let nc = n + ns;
-        let (segs, index) = (&chain.segments[..n], &self.index[..n]);
+        let (segs, axial) = (&chain.segments[..n], &self.axial[..ns]);
         let (joint, com, inertias) = (&k.joint_m[..n + 1], &k.com_m[..n], &k.soft_inertia[..n]);
         let (cos, sin) = (&k.cos[..n], &k.sin[..n]);
         let m = &mut m[..nc * nc];
@@ -367,7 +408,7 @@ impl Soft {
             }
             // Angle s against the lengths of the soft segments before it: cross(B_s, e_t).
             for t in 0..s {
-                if let Some(jt) = index[t] {
+                if let Some(jt) = layout.soft_index(t) {
                     let v = cross(b, Vector2::new(cos[t], sin[t]));
                     if FULL {
                         m[s * nc + n + jt] = v;
@@ -375,8 +416,8 @@ impl Soft {
                     m[(n + jt) * nc + s] = v;
                 }
             }
-            if let Some(j) = index[s] {
-                let (col, f, e) = (n + j, self.axial[j].com_fraction, Vector2::new(cos[s], sin[s]));
+            if let Some(j) = layout.soft_index(s) {
+                let (col, f, e) = (n + j, axial[j].com_fraction, Vector2::new(cos[s], sin[s]));
                 let mf = mass * f;
                 // The angles r ≤ s against this length.
                 for r in 0..=s {
@@ -389,7 +430,7 @@ impl Soft {
                 // This length against those of the soft segments before it (jt < j), and itself.
                 let w = s_next + mf;
                 for t in 0..s {
-                    if let Some(jt) = index[t] {
+                    if let Some(jt) = layout.soft_index(t) {
                         let v = Vector2::new(cos[t], sin[t]).dot(&e) * w;
                         if FULL {
                             m[(n + jt) * nc + col] = v;
@@ -465,13 +506,23 @@ impl Soft {
     /// Adds the generalized inertia forces at zero generalized accelerations and gravity to
     /// `q_gen` (length N).
     pub fn add_bias_and_gravity(&self, chain: &Chain, k: &mut Kinematics, q_gen: &mut [f64]) {
-        with_const_n!(chain.n(), |n| self.add_bias_and_gravity_n(chain, n, k, q_gen))
+        with_const_n!(chain.n(), |n| self.add_bias_and_gravity_n(chain, n, self.len(), &self.index[..n], k, q_gen))
     }
 
+    /// [`Soft::add_bias_and_gravity`] for `n` segments, `ns` of them soft as `layout` says
+    /// (constants in the specialized derivative).
     #[inline(always)]
-    pub(crate) fn add_bias_and_gravity_n(&self, chain: &Chain, n: usize, k: &mut Kinematics, q_gen: &mut [f64]) {
+    pub(crate) fn add_bias_and_gravity_n<L: Layout>(
+        &self,
+        chain: &Chain,
+        n: usize,
+        ns: usize,
+        layout: L,
+        k: &mut Kinematics,
+        q_gen: &mut [f64],
+    ) {
         let g = chain.gravity_m_s2;
-        let (segs, index) = (&chain.segments[..n], &self.index[..n]);
+        let (segs, axial, q_gen) = (&chain.segments[..n], &self.axial[..ns], &mut q_gen[..n + ns]);
         let (omega, cos, sin) = (&k.omega_rad_s[..n], &k.cos[..n], &k.sin[..n]);
         let (joint, com, rate, inertias) =
             (&k.joint_m[..n + 1], &k.com_m[..n], &k.length_rate_m_s[..n], &k.soft_inertia[..n]);
@@ -482,8 +533,8 @@ impl Soft {
             let e = Vector2::new(cos[b], sin[b]);
             let v = rate[b];
             let mut a_b = a_prox - (com[b] - joint[b]) * (w * w);
-            if let Some(j) = index[b] {
-                a_b += perp(e) * (2.0 * self.axial[j].com_fraction * v * w);
+            if let Some(j) = layout.soft_index(b) {
+                a_b += perp(e) * (2.0 * axial[j].com_fraction * v * w);
             }
             force[b] = (g - a_b) * segs[b].mass_kg;
             a_prox += perp(e) * (2.0 * v * w) - (joint[b + 1] - joint[b]) * (w * w);
@@ -493,8 +544,8 @@ impl Soft {
         let mut internal = 0.0;
         for r in (0..n).rev() {
             let f_r = force[r];
-            if let Some(j) = index[r] {
-                let ax = &self.axial[j];
+            if let Some(j) = layout.soft_index(r) {
+                let ax = &axial[j];
                 let e = Vector2::new(cos[r], sin[r]);
                 let (w, v) = (omega[r], rate[r]);
                 let [_, di, _, dmu] = inertias[r];
@@ -559,7 +610,20 @@ impl Soft {
     /// `x_ref` along the body's axis at its reference length.
     #[inline]
     pub fn point_length_partial(&self, k: &Kinematics, body: usize, x_ref: f64, j: usize) -> Vector2<f64> {
-        let s = self.axial[j].segment;
+        self.segment_length_partial(k, body, x_ref, self.axial[j].segment, j)
+    }
+
+    /// [`Soft::point_length_partial`] for the soft coordinate `j` of segment `s` (its
+    /// `axial[j].segment`, which the caller already knows).
+    #[inline(always)]
+    pub(crate) fn segment_length_partial(
+        &self,
+        k: &Kinematics,
+        body: usize,
+        x_ref: f64,
+        s: usize,
+        j: usize,
+    ) -> Vector2<f64> {
         if body == 0 || s + 1 > body {
             return Vector2::zeros();
         }
@@ -1080,7 +1144,15 @@ mod tests {
             for mus in &model.muscles {
                 let (mut g, mut g2, mut gl, mut gl2) = ([0.0; 4], [0.0; 4], [0.0; 3], [0.0; 3]);
                 let (mut dir, mut dir2) = (Vector2::zeros(), Vector2::zeros());
-                let l = mus.path_soft_n(4, &s.kin, soft, shift, &mut g, &mut gl, &mut dir);
+                let l = mus.path_soft_n(4, &s.kin, soft, &soft.index[..], shift, &mut g, &mut gl, &mut dir);
+                // The compile-time layout (this plant's) gives the same bits.
+                let (mut g3, mut gl3, mut dir3) = ([0.0; 4], [0.0; 3], Vector2::zeros());
+                let l3 = mus.path_soft_n(4, &s.kin, soft, TongueSoft, shift, &mut g3, &mut gl3, &mut dir3);
+                assert!(soft.is_tongue_soft());
+                assert_eq!(l.to_bits(), l3.to_bits());
+                assert_eq!(g.map(f64::to_bits), g3.map(f64::to_bits));
+                assert_eq!(gl.map(f64::to_bits), gl3.map(f64::to_bits));
+                assert_eq!((dir.x.to_bits(), dir.y.to_bits()), (dir3.x.to_bits(), dir3.y.to_bits()));
                 let l2 = mus.path_shifted_n(4, &s.kin, shift, &mut g2, &mut dir2);
                 mus.length_gradient(&s.kin, soft, shift, &mut gl2);
                 assert_eq!(l.to_bits(), l2.to_bits());
