@@ -60,6 +60,46 @@ macro_rules! with_const_n {
 }
 pub(crate) use with_const_n;
 
+/// Run `$body` with `$i` bound to each of 0, 1, …, `$n` − 1 in turn, as straight-line code (up
+/// to 12: the caller makes sure of it), so each copy sees its index as a constant when `$n` is
+/// one. For loops LLVM leaves rolled: nested triangular ones, whose inner trip counts depend on
+/// the outer index.
+macro_rules! each_below_12 {
+    ($n:expr, |$i:ident| $body:expr) => {{
+        $crate::chain::each_below_12!(@ $n, $i, $body, 0 1 2 3 4 5 6 7 8 9 10 11)
+    }};
+    (@ $n:expr, $i:ident, $body:expr, $($k:literal)*) => {{
+        $(
+            let $i: usize = $k;
+            if $i < $n {
+                $body
+            }
+        )*
+    }};
+}
+pub(crate) use each_below_12;
+
+/// Run `$body` with `$i` bound to `$n` − 1, `$n` − 2, …, 0 in turn: straight-line code for
+/// `$n` ≤ 12 ([`each_below_12`]; every chain size [`with_const_n`] makes a constant), a loop
+/// beyond. A macro, not a function taking a closure: LLVM does not inline a closure called
+/// from a dozen places, and the point is the inlined, unrolled body.
+macro_rules! each_down {
+    ($n:expr, |$i:ident| $body:expr) => {{
+        let n: usize = $n;
+        if n <= 12 {
+            $crate::chain::each_below_12!(n, |r| {
+                let $i = n - 1 - r;
+                $body
+            });
+        } else {
+            for $i in (0..n).rev() {
+                $body
+            }
+        }
+    }};
+}
+pub(crate) use each_down;
+
 /// `perp(v)`: v rotated by +90°.
 #[inline(always)]
 pub fn perp(v: Vector2<f64>) -> Vector2<f64> {

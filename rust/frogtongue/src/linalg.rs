@@ -244,20 +244,13 @@ pub(crate) fn ldlt_solve_n(a: &[f64], b: &mut [f64], n: usize) {
     }
 }
 
-/// Run `$body` with `$i` bound to each of 0, 1, …, `$n` − 1 in turn, as straight-line code (up
-/// to 12: the caller asserts it), so each copy sees its index as a constant.
-macro_rules! each_below_12 {
-    ($n:expr, |$i:ident| $body:expr) => {{
-        each_below_12!(@ $n, $i, $body, 0 1 2 3 4 5 6 7 8 9 10 11)
-    }};
-    (@ $n:expr, $i:ident, $body:expr, $($k:literal)*) => {{
-        $(
-            let $i: usize = $k;
-            if $i < $n {
-                $body
-            }
-        )*
-    }};
+/// The first N·N entries of a row-major buffer as an N×N array (panics if it is shorter).
+#[inline(always)]
+pub(crate) fn square_mut<const N: usize>(a: &mut [f64]) -> &mut [[f64; N]; N] {
+    let a = &mut a[..N * N];
+    // SAFETY: `[[f64; N]; N]` is N·N contiguous f64 (arrays have no padding) with the alignment
+    // of f64, and `a` is exactly that many, borrowed mutably for the returned lifetime.
+    unsafe { &mut *a.as_mut_ptr().cast::<[[f64; N]; N]>() }
 }
 
 /// [`ldlt_factor_n`] for a compile-time size N ≤ 12, as straight-line code: the same operations
@@ -272,7 +265,7 @@ pub(crate) fn ldlt_factor_fixed<const N: usize>(a: &mut [[f64; N]; N]) -> bool {
     // [1, 0x7FEF_FFFF_FFFF_FFFF] (+0 → 0; +∞ and NaNs above; negative numbers have bit 63 set):
     // bits − 1 (wrapping) below 0x7FEF_FFFF_FFFF_FFFF, so the largest over the pivots decides.
     let mut worst = 0u64;
-    each_below_12!(N, |j| {
+    crate::chain::each_below_12!(N, |j| {
         let mut d = a[j][j];
         for k in 0..j {
             d -= a[j][k] * a[j][k] * a[k][k];
@@ -297,7 +290,7 @@ pub(crate) fn ldlt_factor_fixed<const N: usize>(a: &mut [[f64; N]; N]) -> bool {
 #[allow(clippy::needless_range_loop)] // index loops: the operation order of the runtime-size form
 pub(crate) fn ldlt_solve_fixed<const N: usize>(a: &[[f64; N]; N], b: &mut [f64; N]) {
     const { assert!(N <= 12, "ldlt_solve_fixed unrolls at most 12 rows") };
-    each_below_12!(N, |i| {
+    crate::chain::each_below_12!(N, |i| {
         let mut s = b[i];
         for k in 0..i {
             s -= a[i][k] * b[k];
@@ -307,7 +300,7 @@ pub(crate) fn ldlt_solve_fixed<const N: usize>(a: &[[f64; N]; N], b: &mut [f64; 
     for i in 0..N {
         b[i] /= a[i][i];
     }
-    each_below_12!(N, |r| {
+    crate::chain::each_below_12!(N, |r| {
         let i = N - 1 - r;
         let mut s = b[i];
         for k in (i + 1)..N {

@@ -13,7 +13,9 @@ use crate::chain::{with_const_n, Chain, Kinematics};
 use crate::contact::Limit;
 use crate::error::{InputError, ParameterError};
 use crate::hyoid::Hyoid;
-use crate::linalg::{cholesky_solve_in_place, ldlt_factor_fixed, ldlt_factor_n, ldlt_solve_fixed, ldlt_solve_n};
+use crate::linalg::{
+    cholesky_solve_in_place, ldlt_factor_fixed, ldlt_factor_n, ldlt_solve_fixed, ldlt_solve_n, square_mut,
+};
 use crate::mouth::{ContactScratch, Mouth};
 use crate::muscle::{activation_rate, Muscle, MuscleOutput};
 use crate::params::PlantParams;
@@ -414,8 +416,8 @@ impl Model {
 
     /// [`Model::soft_derivative`] for the [`TongueSoft`] layout of `N` segments, `NS` = N − 1 of
     /// them soft, `NC` = N + NS coordinates: the same steps as [`Model::soft_derivative_n`] with
-    /// every size and the layout known, the mass matrix in a fixed-size array on the stack and
-    /// factored and solved by straight-line code ([`ldlt_factor_fixed`]; `s.mass` is not used).
+    /// every size and the layout known, the mass matrix (`s.mass`) as a fixed-size array,
+    /// factored and solved by straight-line code ([`ldlt_factor_fixed`]).
     #[inline(always)]
     fn soft_derivative_fixed<const N: usize, const NS: usize, const NC: usize>(
         &self,
@@ -429,16 +431,15 @@ impl Model {
         let l0 = 2 * N + m;
         let (len, rate) = (&y[l0..l0 + NS], &y[l0 + NS..l0 + 2 * NS]);
         soft.kinematics_n::<false, _>(&self.chain, N, TongueSoft, &y[..N], &y[N..2 * N], len, rate, &mut s.kin);
-        // The lower triangle only (what the factorization reads); the zeros above it are never read.
-        let mut mass = [[0.0; NC]; NC];
-        soft.mass_matrix_n::<false, _>(&self.chain, N, NS, TongueSoft, &s.kin, mass.as_flattened_mut());
-        let ok = ldlt_factor_fixed(&mut mass);
+        // The lower triangle only (what the factorization reads).
+        soft.mass_matrix_n::<false, _>(&self.chain, N, NS, TongueSoft, &s.kin, &mut s.mass);
+        let ok = ldlt_factor_fixed(square_mut::<NC>(&mut s.mass));
         self.soft_forces_after_kinematics_n::<false, _>(N, NS, TongueSoft, soft, y, s, Forces::ALL);
         dy[..N].copy_from_slice(&y[N..2 * N]);
         dy[l0..l0 + NS].copy_from_slice(rate);
         let acc: &mut [f64; NC] = (&mut s.gen_force[..NC]).try_into().expect("NC generalized forces");
         if ok {
-            ldlt_solve_fixed(&mass, acc);
+            ldlt_solve_fixed(square_mut::<NC>(&mut s.mass), acc);
             dy[N..2 * N].copy_from_slice(&acc[..N]);
             dy[l0 + NS..l0 + 2 * NS].copy_from_slice(&acc[N..]);
         } else {

@@ -16,6 +16,11 @@ use crate::soft::{Layout, Soft, TongueSoft};
 /// and unit vector `e` (nothing for a degenerate span). `∂|b − a|/∂q_r = e·(perp(b − p_r)[r <
 /// body_b] − perp(a − p_r)[r < body_a])`; joints that carry both ends move the span rigidly (the
 /// terms cancel), so only joints between the two bodies contribute.
+///
+/// The loop runs over every joint and skips those outside the span: with the chain size a
+/// constant it unrolls into straight-line code, where a loop over the span's own (run-time)
+/// range is vectorized with alias checks and remainder handling that cost more than the few
+/// joints it visits. The same joints in the same order either way, so the same bits.
 #[inline(always)]
 fn add_span_gradient(
     joint: &[Vector2<f64>],
@@ -28,11 +33,13 @@ fn add_span_gradient(
 ) {
     if len > 1e-12 {
         let n = dl_dq.len();
-        let (lo, hi) = (a.0.min(b.0), a.0.max(b.0).min(n));
+        let (lo, hi) = (a.0.min(b.0), a.0.max(b.0));
         let moving = if b.0 > a.0 { b.1 } else { a.1 };
         let sign = if b.0 > a.0 { share } else { -share };
-        for (g, p) in dl_dq[lo..hi].iter_mut().zip(&joint[lo..hi]) {
-            *g += sign * cross(moving - p, e);
+        for (r, (g, p)) in dl_dq.iter_mut().zip(&joint[..n]).enumerate() {
+            if lo <= r && r < hi {
+                *g += sign * cross(moving - p, e);
+            }
         }
     }
 }
@@ -40,10 +47,12 @@ fn add_span_gradient(
 /// Adds `share · ∂|b − a|/∂ℓ_j` for every soft segment j to `dl_dlen`, for the span a→b
 /// (bodies and reference positions along their axes) of length `len` and unit vector `e`
 /// (nothing for a degenerate span), as [`Muscle::length_gradient`] does; `layout` says which
-/// segments are soft.
+/// of the `n` segments are soft. Over every segment, skipping those outside the span, as
+/// [`add_span_gradient`] does and for the same reason.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn add_span_length_gradient<L: Layout>(
+    n: usize,
     k: &Kinematics,
     (soft, layout): (&Soft, L),
     a: (usize, f64),
@@ -58,7 +67,10 @@ fn add_span_length_gradient<L: Layout>(
         // point of body B is 0 for s ≥ B), and the segments proximal to both bodies move both
         // ends alike (e_s − e_s = 0 exactly, as the sum over every segment adds there).
         let (lo, hi) = (a.0.min(b.0).saturating_sub(1), a.0.max(b.0));
-        for s in lo..hi {
+        for s in 0..n {
+            if !(lo <= s && s < hi) {
+                continue;
+            }
             if let Some(j) = layout.soft_index(s) {
                 let db = soft.segment_length_partial(k, b.0, b.1, s, j);
                 let da = soft.segment_length_partial(k, a.0, a.1, s, j);
@@ -411,14 +423,14 @@ impl Muscle {
                 head_len += len_a;
                 add_span_gradient(joint, (ob, op), (vb, vp), len_a, e_a, share, dl_dq);
                 if let (true, Some(soft)) = (SOFT, soft) {
-                    add_span_length_gradient(k, soft, (ob, ox), (vb, vx), len_a, e_a, share, dl_dlen);
+                    add_span_length_gradient(n, k, soft, (ob, ox), (vb, vx), len_a, e_a, share, dl_dlen);
                 }
             }
             head_len += len[h];
             add_span_gradient(joint, (start_body[h], start[h]), (ins_body[h], ins[h]), len[h], e[h], share, dl_dq);
             if let (true, Some(soft)) = (SOFT, soft) {
                 let (a, b) = ((start_body[h], start_x[h]), (ins_body[h], heads[h].insertion.local_m.x));
-                add_span_length_gradient(k, soft, a, b, len[h], e[h], share, dl_dlen);
+                add_span_length_gradient(n, k, soft, a, b, len[h], e[h], share, dl_dlen);
             }
             length += share * head_len;
         }

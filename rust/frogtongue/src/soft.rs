@@ -31,7 +31,7 @@
 
 use nalgebra::Vector2;
 
-use crate::chain::{cross, perp, with_const_n, Chain, Kinematics};
+use crate::chain::{cross, each_down, perp, with_const_n, Chain, Kinematics};
 use crate::linalg::F2;
 use crate::params::{PlantParams, Shape};
 use crate::soft_contact::SoftContact;
@@ -373,6 +373,7 @@ impl Soft {
     /// (constants in the specialized derivative); without `FULL` only the lower triangle is
     /// written (what the factorization reads).
     #[inline(always)]
+    #[allow(unused_assignments)] // each_down!'s copy for column 0 updates the running sums unread
     pub(crate) fn mass_matrix_n<const FULL: bool, L: Layout>(
         &self,
         chain: &Chain,
@@ -389,7 +390,8 @@ impl Soft {
         let m = &mut m[..nc * nc];
         // S, A and B of the previous (more distal) column, t = s + 1.
         let (mut s_next, mut a_next, mut b_next) = (0.0, 0.0, Vector2::zeros());
-        for s in (0..n).rev() {
+        // Column by column from the tip, unrolled (the inner loops' trip counts are then constant).
+        each_down!(n, |s| {
             let ps = joint[s];
             let mass = segs[s].mass_kg;
             // A_s, B_s from A_{s+1}, B_{s+1} with d = p_{s+1} − p_s:
@@ -442,7 +444,7 @@ impl Soft {
             }
             s_next += mass;
             (a_next, b_next) = (a, b);
-        }
+        });
     }
 
     /// The mass matrix from the partial velocities, summed segment by segment: O(n·N²), the
