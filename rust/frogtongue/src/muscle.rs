@@ -67,13 +67,15 @@ fn add_span_length_gradient<L: Layout>(
         // point of body B is 0 for s ≥ B), and the segments proximal to both bodies move both
         // ends alike (e_s − e_s = 0 exactly, as the sum over every segment adds there).
         let (lo, hi) = (a.0.min(b.0).saturating_sub(1), a.0.max(b.0));
+        let (cos, sin, axial) = (&k.cos[..n], &k.sin[..n], &soft.axial[..dl_dlen.len()]);
         for s in 0..n {
             if !(lo <= s && s < hi) {
                 continue;
             }
             if let Some(j) = layout.soft_index(s) {
-                let db = soft.segment_length_partial(k, b.0, b.1, s, j);
-                let da = soft.segment_length_partial(k, a.0, a.1, s, j);
+                let (e_s, f) = (Vector2::new(cos[s], sin[s]), axial[j].inv_reference_length);
+                let db = Soft::segment_length_partial(b.0, b.1, s, e_s, f);
+                let da = Soft::segment_length_partial(a.0, a.1, s, e_s, f);
                 dl_dlen[j] += share * e.dot(&(db - da));
             }
         }

@@ -61,7 +61,7 @@ pub struct Axial {
     pub stop_damping_ramp_m: f64,
     /// Constants of [`Axial::inertias`]: `1/L`, `2 J_a/L`, `J_r/L`, `J_a/L²`, `J_r/(4L²)`,
     /// `0.75 J_r/L³`.
-    inv_reference_length: f64,
+    pub(crate) inv_reference_length: f64,
     di_axial: f64,
     di_radial: f64,
     mu_axial: f64,
@@ -612,28 +612,27 @@ impl Soft {
     /// `x_ref` along the body's axis at its reference length.
     #[inline]
     pub fn point_length_partial(&self, k: &Kinematics, body: usize, x_ref: f64, j: usize) -> Vector2<f64> {
-        self.segment_length_partial(k, body, x_ref, self.axial[j].segment, j)
+        let (s, f) = (self.axial[j].segment, self.axial[j].inv_reference_length);
+        Self::segment_length_partial(body, x_ref, s, Vector2::new(k.cos[s], k.sin[s]), f)
     }
 
-    /// [`Soft::point_length_partial`] for the soft coordinate `j` of segment `s` (its
-    /// `axial[j].segment`, which the caller already knows).
+    /// [`Soft::point_length_partial`] for the soft segment `s`, given its axis `e` and
+    /// `inv_reference_length` (what the caller already has at hand).
     #[inline(always)]
     pub(crate) fn segment_length_partial(
-        &self,
-        k: &Kinematics,
         body: usize,
         x_ref: f64,
         s: usize,
-        j: usize,
+        e: Vector2<f64>,
+        inv_reference_length: f64,
     ) -> Vector2<f64> {
         if body == 0 || s + 1 > body {
             return Vector2::zeros();
         }
-        let e = Vector2::new(k.cos[s], k.sin[s]);
         if s + 1 < body {
             e
         } else {
-            e * (x_ref * self.axial[j].inv_reference_length)
+            e * (x_ref * inv_reference_length)
         }
     }
 

@@ -139,11 +139,13 @@ impl SoftContact {
             rec.bone_depth_m.fill(0.0);
             rec.generalized_force_n_m[..n].fill(0.0);
         }
-        for (r, (r0, thin)) in radius_m.iter_mut().zip(self.radius_m.iter().zip(&k.thinning[..n])) {
+        // Every slice of length n (a constant in the specialized derivative: unrolled loops).
+        let radius_now = &mut radius_m[..n];
+        for (r, (r0, thin)) in radius_now.iter_mut().zip(self.radius_m[..n].iter().zip(&k.thinning[..n])) {
             *r = r0.map_or(0.0, |r0| r0 * thin);
         }
         if anchor.reach_m > 0.0 {
-            if self.still_clear(anchor, k, radius_m) {
+            if self.still_clear(anchor, k, radius_now) {
                 return;
             }
             anchor.reach_m = f64::NEG_INFINITY;
@@ -285,10 +287,12 @@ impl SoftContact {
 
     /// Whether every joint is still provably closer than the anchor's reach, less the growth of
     /// every capsule radius, to where it was, in every bone's frame (as the mouth's quiet path).
+    /// `radius_m`: one per segment.
     #[inline(always)]
     fn still_clear(&self, anchor: &Anchor, k: &Kinematics, radius_m: &[f64]) -> bool {
+        let n1 = radius_m.len() + 1;
         let mut moved2: f64 = 0.0;
-        for (p, a) in k.joint_m.iter().zip(&anchor.joint_m) {
+        for (p, a) in k.joint_m[..n1].iter().zip(&anchor.joint_m[..n1]) {
             let d2 = (p - a).norm_squared();
             moved2 = if d2 > moved2 { d2 } else { moved2 };
         }
