@@ -127,6 +127,48 @@ def test_default_strike_is_a_whole_capture_cycle(cycle):
     assert np.all(np.abs(r.joint_xy_m[i_shut, 2:, 1]) < 3e-3), (name, r.joint_xy_m[i_shut])
 
 
+def tongue_path(plant, r, apart_m=5e-3):
+    """``(steepest_deg, excursions)`` of a strike: the steepest the tongue tip hangs below the jaw
+    tip (degrees below the head's x axis of the line jaw tip -> tongue tip; 180 is straight back)
+    from the tip's first pass over the symphysis to the mouth's first shutting after its peak
+    gape, over the samples where the two are more than ``apart_m`` apart; and how many times the
+    tip goes out past 30 % of its peak protraction (back in: below 15 %)."""
+    jaw_len = plant.segments[0]["length_m"]
+    tip, th = r.tongue_tip_xy_m, r.theta_rad[:, 0]
+    along = tip[:, 0] * np.cos(th) + tip[:, 1] * np.sin(th)
+    i_pass = int(np.argmax(along > jaw_len))
+    i_peak = int(np.argmax(r.gape_deg))
+    shut = np.flatnonzero((np.arange(r.n_samples) > i_peak) & (r.gape_deg <= 1.0))
+    i_shut = int(shut[0]) if shut.size else r.n_samples
+    d = (tip - r.jaw_tip_xy_m)[i_pass:i_shut]
+    far = np.hypot(d[:, 0], d[:, 1]) > apart_m
+    steepest = float(np.degrees(np.arctan2(-d[far, 1], d[far, 0])).max())
+    protraction = tip[:, 0] - jaw_len
+    limit, out, excursions = 0.3 * protraction.max(), False, 0
+    for p in protraction:
+        if not out and p > limit:
+            out, excursions = True, excursions + 1
+        elif out and p < 0.5 * limit:
+            out = False
+    return steepest, excursions
+
+
+def test_the_tongue_tip_runs_out_and_back_without_whipping_under_the_head(cycle):
+    # Nishikawa & Gans (1996): relative to the head the tip runs straight from the mouth to the
+    # prey. Once over the symphysis it never hangs more than 60 degrees below the jaw tip (the
+    # mouth presets keep it above: about -30 degrees at worst), and it goes out once.
+    name, plant, r = cycle
+    steepest, excursions = tongue_path(plant, r)
+    assert steepest <= 60.0 and excursions == 1, (name, steepest, excursions)
+
+
+@pytest.mark.xfail(strict=True, reason="rana-pipiens's flung tongue swings under the head (docs/model.md §8)")
+def test_rana_pipiens_tongue_tip_does_not_whip_under_the_head():
+    plant = Plant.preset("rana-pipiens")
+    steepest, excursions = tongue_path(plant, plant.simulate(0.30, output_rate_hz=500.0))
+    assert steepest <= 60.0 and excursions == 1, (steepest, excursions)
+
+
 def test_no_tongue_point_enters_bone_in_the_default_strikes(cycle):
     name, plant, r = cycle
     sub = r.n_samples // 150 or 1
