@@ -133,7 +133,7 @@ fn score(c: &Calibration) -> (f64, String) {
         (cc.reopen_deg - 5.0).max(0.0) / 2.0,
         (cc.open_after_shut_deg - 2.0).max(0.0) / 1.0,
         // Elongation under its own momentum: the longest tongue comes before the hyoglossus
-        // burst starts (tests/species.rs).
+        // burst starts (so the stretch is the fling's, not a recoil from a hyoglossus squeeze).
         (m.peak_length_s - c.hg_onset_ms * r * 1e-3).max(0.0) / 0.005,
     ];
     match cc.shut_s {
