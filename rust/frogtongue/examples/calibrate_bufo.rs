@@ -14,10 +14,14 @@
 //! `bufo::CALIBRATION`. Both searches print the best as the 20 numbers and as a Rust literal.
 #[path = "species/bufo.rs"]
 mod bufo;
+#[path = "species/cycle.rs"]
+mod cycle;
+#[path = "species/search.rs"]
+mod search;
 
 use bufo::Calibration;
-use frogtongue::{simulate, Model, OpenLoop, SimOptions};
-use rand::{RngExt, SeedableRng};
+use cycle::capture_cycle;
+use frogtongue::Model;
 
 /// Lower and upper bounds of each searched number, in `to_vec` order.
 const BOUNDS: [(f64, f64); NP] = [
@@ -105,7 +109,7 @@ fn score(c: &Calibration) -> (f64, String) {
     let Ok(model) = Model::new(p) else { return (1e9, "invalid".into()) };
     let duration = bufo::duration_s();
     let Ok(m) = frogtongue::soft::strike_metrics(&model, duration) else { return (1e9, "diverged".into()) };
-    let cc = match capture_cycle(&model, duration) {
+    let cc = match capture_cycle(&model, duration, r) {
         Some(cc) => cc,
         None => return (1e9, "diverged".into()),
     };
@@ -182,105 +186,14 @@ fn score(c: &Calibration) -> (f64, String) {
     (s, d)
 }
 
-struct Cycle {
-    shut_s: Option<f64>,
-    back_s: Option<f64>,
-    tip_ahead_at_shut_m: f64,
-    outside_at_shut_m: f64,
-    outside_at_end_m: f64,
-    end_gape_deg: f64,
-    min_tip_x_m: f64,
-    /// The steepest the tip hangs below the jaw tip while it is out (degrees below the head's x
-    /// axis of the line jaw tip -> tongue tip, over the samples from the tip's first pass over the
-    /// symphysis to the mouth's first shutting with the two more than 5 mm × r apart; 180° is
-    /// straight back): the tip runs out toward the prey, it does not whip down under the head.
-    steepest_deg: f64,
-    /// How far (m) the tip goes out again past 30 % of its peak protraction after it has once
-    /// come back inside 15 % (0: one excursion).
-    second_excursion_m: f64,
-    reopen_deg: f64,
-    open_after_shut_deg: f64,
-}
-
-/// The mouth issue's capture-cycle checks (as `tests/test_mouth.py` and `tests/species.rs`):
-/// after the peak gape, the first time the mouth shuts (gape ≤ 1°) and the first time the tip is
-/// behind the jaw tip; how far the tongue joints are outside the mouth then and at the end.
-fn capture_cycle(model: &Model, duration: f64) -> Option<Cycle> {
-    let mut inputs = OpenLoop::default_strike(&model.params);
-    let mut opts = SimOptions::new(model.params.strike.start_time_s, duration);
-    opts.output_rate_hz = 2000.0;
-    let t = simulate(model, &mut inputs, &model.initial_state(), &opts).ok()?;
-    let n = model.n_segments();
-    let jaw_len = model.params.segments[0].length_m;
-    let y_max = 3e-3 * bufo::time_factor();
-    let i_peak = (0..t.len()).max_by(|&a, &b| t.gape_deg[a].total_cmp(&t.gape_deg[b]))?;
-    let outside = |i: usize| -> f64 {
-        let j = t.row(&t.joint_xy_m, i);
-        (2..=n).map(|p| (j[2 * p] - jaw_len).max(0.0) + (j[2 * p + 1].abs() - y_max).max(0.0)).sum()
-    };
-    let shut = (i_peak + 1..t.len()).find(|&i| t.gape_deg[i] <= 1.0);
-    let back = (i_peak + 1..t.len()).find(|&i| t.row(&t.tongue_tip_xy_m, i)[0] < t.row(&t.jaw_tip_xy_m, i)[0]);
-    let end = t.len() - 1;
-    let (mut low, mut reopen) = (f64::INFINITY, 0.0f64);
-    for i in i_peak..shut.unwrap_or(end) {
-        low = low.min(t.gape_deg[i]);
-        reopen = reopen.max(t.gape_deg[i] - low);
-    }
-    let open_after_shut_deg = shut.map_or(0.0, |k| t.gape_deg[k..].iter().copied().fold(0.0, f64::max));
-    let r = bufo::time_factor();
-    let protr: Vec<f64> = (0..t.len()).map(|i| t.row(&t.tongue_tip_xy_m, i)[0] - jaw_len).collect();
-    let i_max = (0..t.len()).max_by(|&a, &b| protr[a].total_cmp(&protr[b]))?;
-    let limit = 0.3 * protr[i_max].max(0.0);
-    // Excursions: out past `limit`, back in below half of it.
-    let (mut out, mut excursions, mut second_excursion_m) = (false, 0, 0.0f64);
-    for &p in &protr {
-        if !out && p > limit {
-            out = true;
-            excursions += 1;
-        } else if out && p < 0.5 * limit {
-            out = false;
-        }
-        if out && excursions > 1 {
-            second_excursion_m = second_excursion_m.max(p - limit);
-        }
-    }
-    let passes = (0..t.len()).find(|&i| {
-        let (tip, th) = (t.row(&t.tongue_tip_xy_m, i), t.row(&t.theta_rad, i)[0]);
-        tip[0] * th.cos() + tip[1] * th.sin() > jaw_len
-    });
-    let steepest_deg = (passes.unwrap_or(t.len())..shut.unwrap_or(t.len()))
-        .filter_map(|i| {
-            let (tip, jt) = (t.row(&t.tongue_tip_xy_m, i), t.row(&t.jaw_tip_xy_m, i));
-            let (dx, dy) = (tip[0] - jt[0], tip[1] - jt[1]);
-            ((dx * dx + dy * dy).sqrt() > 5e-3 * r).then(|| (-dy).atan2(dx).to_degrees())
-        })
-        .fold(f64::NEG_INFINITY, f64::max);
-    Some(Cycle {
-        steepest_deg,
-        second_excursion_m,
-        reopen_deg: reopen,
-        open_after_shut_deg,
-        shut_s: shut.map(|i| t.time_s[i]),
-        back_s: back.map(|i| t.time_s[i]),
-        tip_ahead_at_shut_m: shut
-            .map_or(0.0, |i| (t.row(&t.tongue_tip_xy_m, i)[0] - t.row(&t.jaw_tip_xy_m, i)[0]).max(0.0)),
-        outside_at_shut_m: shut.map_or(0.0, outside),
-        outside_at_end_m: outside(end),
-        end_gape_deg: t.gape_deg[end],
-        min_tip_x_m: (0..t.len()).map(|i| t.row(&t.tongue_tip_xy_m, i)[0]).fold(f64::INFINITY, f64::min),
-    })
-}
-
-/// START=FILE: the 20 numbers in FILE (a previous run's "x =" line); else `bufo::CALIBRATION`.
+/// The start: START=FILE (a previous run's "x =" line) or `bufo::CALIBRATION`.
 fn start() -> [f64; NP] {
-    match std::env::var("START") {
-        Ok(path) => {
-            let text = std::fs::read_to_string(path).expect("START file");
-            let v: Vec<f64> = text.split([',', ' ', '[', ']', '\n']).filter_map(|w| w.parse().ok()).collect();
-            v.try_into().expect("20 numbers")
-        }
-        Err(_) => to_vec(&bufo::CALIBRATION),
-    }
+    search::start_from_env(to_vec(&bufo::CALIBRATION).to_vec()).try_into().expect("20 numbers")
+}
+
+/// The score of a searched vector.
+fn score_x(x: &[f64]) -> search::Scored {
+    score(&from_vec(x.try_into().expect("NP numbers")))
 }
 
 fn main() {
@@ -302,100 +215,12 @@ fn main() {
         let generations: usize = args.get(1).map_or(200, |a| a.parse().expect("GENERATIONS"));
         let seed: u64 = args.get(2).map_or(1, |a| a.parse().expect("SEED"));
         let population: usize = args.get(3).map_or(60, |a| a.parse().expect("POPULATION"));
-        de_search(generations, seed, population);
+        let best = search::de(&BOUNDS, &start(), &score_x, generations, seed, population);
+        println!("{:#?}", from_vec(best[..].try_into().expect("NP numbers")));
         return;
     }
     let seconds: f64 = args.first().map_or(600.0, |a| a.parse().expect("SECONDS"));
     let seed: u64 = args.get(1).map_or(1, |a| a.parse().expect("SEED"));
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut best = start();
-    // FREEZE=i,j,...: hold these numbers (indices into BOUNDS) at their start values.
-    let frozen: Vec<usize> =
-        std::env::var("FREEZE").map_or(vec![], |v| v.split(',').map(|w| w.trim().parse().expect("FREEZE")).collect());
-    let free: Vec<usize> = (0..NP).filter(|i| !frozen.contains(i)).collect();
-    let (mut best_s, d) = score(&from_vec(&best));
-    println!("start: {best_s:.4} {d}");
-    let mut sigma = 0.08;
-    let floor: f64 = std::env::var("SIGMA_FLOOR").map_or(0.01, |v| v.parse().unwrap()); // fraction of each bound's width
-    let start = std::time::Instant::now();
-    let mut evals = 0usize;
-    while start.elapsed().as_secs_f64() < seconds {
-        let mut x = best;
-        // Perturb a random subset (at least one number).
-        let k = free[rng.random_range(0..free.len())];
-        for (i, xi) in x.iter_mut().enumerate() {
-            if !frozen.contains(&i) && (i == k || rng.random::<f64>() < 0.3) {
-                let (lo, hi) = BOUNDS[i];
-                let g: f64 = (0..12).map(|_| rng.random::<f64>()).sum::<f64>() - 6.0;
-                *xi = (*xi + g * sigma * (hi - lo)).clamp(lo, hi);
-            }
-        }
-        let (s, d) = score(&from_vec(&x));
-        evals += 1;
-        if s < best_s {
-            best = x;
-            best_s = s;
-            sigma = (sigma * 1.5).min(0.3);
-            println!("[{:.0} s, {evals}] {best_s:.4} sigma {sigma:.3} {d}", start.elapsed().as_secs_f64());
-            println!("  x = {best:?}");
-            if best_s == 0.0 {
-                break;
-            }
-        } else {
-            sigma = (sigma * 0.9f64.powf(0.25)).max(floor);
-        }
-    }
-    println!("best {best_s:.4} after {evals} evaluations:\n  x = {best:?}\n{:#?}", from_vec(&best));
-}
-
-/// `de GENERATIONS SEED POPULATION`: a global search, best/1/bin differential evolution (F
-/// dithered 0.5-1, CR 0.7) over the whole box for GENERATIONS generations after the first
-/// population, the start (START or [`bufo::CALIBRATION`]) one member of it; deterministic for a
-/// seed (every random number is drawn on the main thread; rayon evaluates the candidates).
-fn de_search(generations: usize, seed: u64, population: usize) {
-    use frogtongue::fit::{de_maximize_from, DeOptions, DeStart, DeStrategy};
-    use rayon::prelude::*;
-    let lower: Vec<f64> = BOUNDS.iter().map(|b| b.0).collect();
-    let upper: Vec<f64> = BOUNDS.iter().map(|b| b.1).collect();
-    let x0 = start();
-    let opts = DeOptions {
-        population,
-        generations,
-        seed,
-        mutation: 0.5,
-        crossover: 0.7,
-        mutation_max: 1.0,
-        strategy: DeStrategy::Best1Bin,
-    };
-    let t0 = std::time::Instant::now();
-    let mut draw = |rng: &mut rand_chacha::ChaCha8Rng| {
-        let mut xs = vec![x0.to_vec()];
-        while xs.len() < population {
-            xs.push(BOUNDS.iter().map(|&(lo, hi)| lo + rng.random::<f64>() * (hi - lo)).collect());
-        }
-        xs
-    };
-    let mut evaluate_all = |xs: &[Vec<f64>]| -> Vec<(f64, String)> {
-        xs.par_iter().map(|x| score(&from_vec(&x[..].try_into().unwrap()))).collect()
-    };
-    let mut best_seen = f64::INFINITY;
-    let out = de_maximize_from(
-        &lower,
-        &upper,
-        &opts,
-        DeStart::Drawn(&mut draw),
-        &mut evaluate_all,
-        &|e: &(f64, String)| -e.0,
-        &mut |g, best| {
-            if -best < best_seen {
-                best_seen = -best;
-                println!("[{:.0} s, gen {g}] {:.4}", t0.elapsed().as_secs_f64(), -best);
-            }
-            -best > 0.0
-        },
-    )
-    .expect("de");
-    println!("best {:.4} after {} evaluations:\n{}\n  x = {:?}", out.best.0, out.evaluations, out.best.1, out.best_x);
-    let x: [f64; NP] = out.best_x[..].try_into().expect("NP numbers");
-    println!("{:#?}", from_vec(&x));
+    let best = search::local(&BOUNDS, &start(), &score_x, seconds, seed);
+    println!("{:#?}", from_vec(best[..].try_into().expect("NP numbers")));
 }
