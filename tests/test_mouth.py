@@ -1,6 +1,7 @@
 """The plant with a mouth: capture-cycle calibration targets, no tongue point in bone (checked
 with an independent geometric test), v1 envs on it, and the 2001 model kept bit for bit."""
 
+import functools
 import hashlib
 import warnings
 
@@ -21,7 +22,13 @@ GOLDEN = {
     "frogtongue/TongueTrack-v0": "86e735e9cca36f64f17a6f2dc51e872a",
     "frogtongue/PreyStrike-v0": "74a3577370f0a0e7c32e3555bdd398ea",
 }
+#: The presets held to the mouth issue's capture-cycle calibration targets (litoria's timing).
 MOUTH_PRESETS = ["litoria-caerulea", "L-1", "L-2", "L-3", "litoria-caerulea-soft"]
+#: ... and every preset whose default strike brings the tongue back into the shut mouth, held to
+#: the path and bone tests: rana-pipiens too (its own targets, rust/frogtongue/tests/species.rs
+#: and docs/model.md §8). bufo-marinus's tongue is not back in the mouth at the end (§8), so it is
+#: held to its species targets alone (tests/test_species.py).
+CYCLE_PRESETS = MOUTH_PRESETS + ["rana-pipiens"]
 
 
 def digest(*arrays) -> str:
@@ -101,14 +108,24 @@ def deepest_penetration_m(plant, result, step_m=1e-4):
     return worst
 
 
-@pytest.fixture(scope="module", params=MOUTH_PRESETS)
+@functools.lru_cache(maxsize=None)
+def _default_strike(name):
+    plant = Plant.preset(name)
+    return name, plant, plant.simulate(0.30, output_rate_hz=500.0)
+
+
+@pytest.fixture(params=MOUTH_PRESETS)
+def mouth_cycle(request):
+    return _default_strike(request.param)
+
+
+@pytest.fixture(params=CYCLE_PRESETS)
 def cycle(request):
-    plant = Plant.preset(request.param)
-    return request.param, plant, plant.simulate(0.30, output_rate_hz=500.0)
+    return _default_strike(request.param)
 
 
-def test_default_strike_is_a_whole_capture_cycle(cycle):
-    name, plant, r = cycle
+def test_default_strike_is_a_whole_capture_cycle(mouth_cycle):
+    name, plant, r = mouth_cycle
     jaw_len = plant.segments[0]["length_m"]
     g = r.gape_deg
     i_peak = int(np.argmax(g))
@@ -156,17 +173,11 @@ def tongue_path(plant, r, apart_m=5e-3):
 def test_the_tongue_tip_runs_out_and_back_without_whipping_under_the_head(cycle):
     # Nishikawa & Gans (1996): relative to the head the tip runs straight from the mouth to the
     # prey. Once over the symphysis it never hangs more than 60 degrees below the jaw tip (the
-    # mouth presets keep it above: about -30 degrees at worst), and it goes out once.
+    # mouth presets keep it above: rana-pipiens's flung tongue about 0 degrees, the pulled
+    # tongues about -30), and it goes out once.
     name, plant, r = cycle
     steepest, excursions = tongue_path(plant, r)
     assert steepest <= 60.0 and excursions == 1, (name, steepest, excursions)
-
-
-@pytest.mark.xfail(strict=True, reason="rana-pipiens's flung tongue swings under the head (docs/model.md §8)")
-def test_rana_pipiens_tongue_tip_does_not_whip_under_the_head():
-    plant = Plant.preset("rana-pipiens")
-    steepest, excursions = tongue_path(plant, plant.simulate(0.30, output_rate_hz=500.0))
-    assert steepest <= 60.0 and excursions == 1, (steepest, excursions)
 
 
 def test_no_tongue_point_enters_bone_in_the_default_strikes(cycle):

@@ -38,3 +38,32 @@ def test_every_env_runs_the_species_under_random_actions(env_id, name):
         assert not info["diverged"] and np.isfinite(reward) and env.observation_space.contains(obs)
         if term or trunc:
             obs, _ = env.reset()
+
+
+def _perturbed(name, knob, factor):
+    d = Plant.preset(name).to_dict()
+    if knob == "hg_level":
+        next(e for e in d["strike"]["excitation"] if e["muscle"] == "hg")["bursts"][0]["level"] *= factor
+    else:
+        d["strike"]["jaw"][knob] *= factor
+    return Plant.from_dict(d)
+
+
+@pytest.mark.parametrize("factor", [0.97, 1.03])
+@pytest.mark.parametrize("knob", ["opening_torque_n_m", "closing_torque_n_m", "hg_level"])
+def test_rana_pipiens_capture_cycle_survives_three_percent_changes_of_its_strength_numbers(knob, factor):
+    # The calibration is not a knife's edge (examples/calibrate_rana.rs, docs/model.md §8): with
+    # either jaw torque or the HG level 3 % off, the tongue still stretches into its range, runs
+    # straight out and back once, and ends inside the shut mouth.
+    from test_mouth import tongue_path
+
+    plant = _perturbed("rana-pipiens", knob, factor)
+    fine = plant.simulate(0.25, output_rate_hz=1e4)  # every step: the peak length is brief
+    rest = sum(s["length_m"] for s in plant.segments[1:])
+    assert 1.20 <= fine.soft_length_m.sum(axis=1).max() / rest <= 1.40
+    r = plant.simulate(0.30, output_rate_hz=500.0)  # the path as tests/test_mouth.py samples it
+    steepest, excursions = tongue_path(plant, r)
+    assert steepest <= 60.0 and excursions == 1, (steepest, excursions)
+    jaw_len = plant.segments[0]["length_m"]
+    assert r.gape_deg[-1] <= 1.0 and np.all(r.joint_xy_m[-1, 2:, 0] < jaw_len + 1e-4)
+    assert r.contact_depth_m.max() < 2e-4

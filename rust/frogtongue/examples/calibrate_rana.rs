@@ -6,11 +6,12 @@
 //!
 //! The targets: the species' (peak tongue length 120-140 % of rest, Noel et al. 2017, reached
 //! under its own momentum: after the tip has passed over the symphysis, while it is out, and at
-//! most 10 ms into the hyoglossus burst; the genioglossus shortens it first; tip acceleration
-//! below 500 g), the mouth's capture cycle (peak gape 35-60° at
-//! 40-70 ms, protraction 5-15 mm, the tip back behind the jaw tip before the mouth shuts, shut
-//! with the tongue inside by 100-190 ms and still at 300 ms, no tongue point deeper than 0.2 mm
-//! into bone), one gape cycle, and the path of Nishikawa & Gans 1996 (the tip never more than
+//! most 10 ms (HG_LAG_MS) into the hyoglossus burst; the genioglossus shortens it first; tip acceleration
+//! below 500 g), the mouth's capture cycle (peak gape 35-60° at 40-80 ms, protraction 5-15 mm,
+//! the tip back behind the jaw tip before the mouth shuts, shut with the tongue inside by 185 ms
+//! and still at 300 ms, no tongue point deeper than 0.2 mm into bone; litoria's gape timing,
+//! peak by 70 ms and shut after 100 ms, is not asked of the leopard frog, which catches an insect
+//! in under 70 ms, Noel et al. 2017), one gape cycle, and the path of Nishikawa & Gans 1996 (the tip never more than
 //! 60° below the jaw tip once over the symphysis, one excursion), each tightened by a margin. The
 //! score is the sum of squared, scaled violations (0: every target met with margin), and a
 //! candidate scores the **worst** of its rounded numbers and of ROBUST-sized changes of its
@@ -128,6 +129,11 @@ fn shipped() -> Calibration {
     }
 }
 
+/// How far into the hyoglossus burst the longest tongue may come: HG_LAG_MS, default 10 ms.
+fn hg_lag_s() -> f64 {
+    std::env::var("HG_LAG_MS").map_or(10.0, |v| v.parse().expect("HG_LAG_MS")) * 1e-3
+}
+
 /// The score of one plant (lower is better; 0 meets every target with margin) and its description.
 fn score_plant(model: &Model, hg_onset_s: f64) -> search::Scored {
     let Ok(m) = frogtongue::soft::strike_metrics(model, DURATION_S) else { return (1e9, "diverged".into()) };
@@ -139,13 +145,15 @@ fn score_plant(model: &Model, hg_onset_s: f64) -> search::Scored {
         band(m.peak_length, 1.23, 1.37, 0.01),
         // (NaN-safe: a tip that never passes over the symphysis fails.)
         flag(m.peak_length_s.partial_cmp(&m.passes_symphysis_s) != Some(std::cmp::Ordering::Greater)),
-        (m.peak_length_s - hg_onset_s - 0.010).max(0.0) / 0.005,
+        (m.peak_length_s - hg_onset_s - hg_lag_s()).max(0.0) / 0.005,
         (m.min_length_before_symphysis - 0.985).max(0.0) / 0.005,
         // The mouth: no bone crossed, the capture cycle's gape and reach.
         (m.max_depth_m - 0.15e-3).max(0.0) / 0.02e-3,
         band(m.peak_gape_deg, 37.0, 58.0, 1.0),
-        band(m.peak_gape_s, 0.043, 0.067, 0.002),
+        band(m.peak_gape_s, 0.040, 0.080, 0.002),
         band(m.protraction_m, 0.006, 0.014, 0.001),
+        // A tongue that never passes over the symphysis is no strike at all (worse than any whip).
+        if m.passes_symphysis_s.is_nan() { 30.0 } else { 0.0 },
         (-cc.min_tip_x_m).max(0.0) / 2e-3,
         // A fling, not a blow: the tip's peak acceleration (second differences at 0.1 ms, which
         // count every knock on bone) below 500 g; the shipped strike before this search: 277 g.
@@ -159,7 +167,7 @@ fn score_plant(model: &Model, hg_onset_s: f64) -> search::Scored {
     match cc.shut_s {
         None => terms.push(5.0 + cc.end_gape_deg / 5.0),
         Some(ts) => {
-            terms.push(band(ts, 0.105, 0.185, 0.005));
+            terms.push(band(ts, 0.090, 0.185, 0.005));
             terms.push(if cc.back_s.is_some_and(|tb| tb < ts) { 0.0 } else { 1.0 + cc.tip_ahead_at_shut_m / 1e-3 });
             // Stretched while out: the longest tongue comes before the tip is back behind the jaw tip.
             terms.push(cc.back_s.map_or(1.0, |tb| (m.peak_length_s - tb).max(0.0) / 0.002));
@@ -167,7 +175,7 @@ fn score_plant(model: &Model, hg_onset_s: f64) -> search::Scored {
         }
     }
     terms.push(if m.shut_inside_s.is_finite() {
-        band(m.shut_inside_s, 0.105, 0.185, 0.005) + flag(m.peak_length_s >= m.shut_inside_s)
+        band(m.shut_inside_s, 0.090, 0.185, 0.005) + flag(m.peak_length_s >= m.shut_inside_s)
     } else {
         3.0
     });

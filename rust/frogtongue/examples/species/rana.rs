@@ -29,8 +29,9 @@ pub struct Calibration {
     pub hyoid_back_mm: f64,
 }
 
-/// The strike `rana-pipiens` shipped with before this search (session 7's random search): its
-/// tongue stretches to 128 % but swings down under the head and goes out twice (docs/model.md §8).
+/// The strike `rana-pipiens` shipped with before this search (the first calibration's random
+/// search): its tongue stretches to 128 % but swings down under the head and goes out twice
+/// (docs/model.md §8).
 pub const BEFORE: Calibration = Calibration {
     viscosity_pa_s: 5.0,
     opening_dyn_cm: 850.0,
@@ -52,10 +53,11 @@ pub const BEFORE: Calibration = Calibration {
 /// 0.1 ms, the HG level to 0.001, hyoid distances to 0.01 mm, viscosity to 0.1 Pa·s. The search
 /// scores the rounded numbers, so what it reports is what ships.
 pub fn rounded(c: &Calibration) -> Calibration {
-    let to = |x: f64, step: f64| (x / step).round() * step;
-    let ms = |x: f64| to(x, 0.1);
+    // x rounded to 1/per (per an integer, so the result is the double nearest the decimal).
+    let to = |x: f64, per: f64| (x * per).round() / per;
+    let ms = |x: f64| to(x, 10.0);
     Calibration {
-        viscosity_pa_s: to(c.viscosity_pa_s, 0.1),
+        viscosity_pa_s: to(c.viscosity_pa_s, 10.0),
         opening_dyn_cm: to(c.opening_dyn_cm, 1.0),
         opening_onset_ms: ms(c.opening_onset_ms),
         opening_duration_ms: c.opening_duration_ms.map(ms),
@@ -65,39 +67,44 @@ pub fn rounded(c: &Calibration) -> Calibration {
         gg_offset_ms: ms(c.gg_offset_ms),
         hg_onset_ms: ms(c.hg_onset_ms),
         hg_offset_ms: ms(c.hg_offset_ms),
-        hg_level: to(c.hg_level, 0.001),
+        hg_level: to(c.hg_level, 1000.0),
         hyoid_times_ms: c.hyoid_times_ms.map(ms),
-        hyoid_forward_mm: to(c.hyoid_forward_mm, 0.01),
-        hyoid_back_mm: to(c.hyoid_back_mm, 0.01),
+        hyoid_forward_mm: to(c.hyoid_forward_mm, 100.0),
+        hyoid_back_mm: to(c.hyoid_back_mm, 100.0),
     }
 }
 
-/// The plant of a calibration: the shipped `rana-pipiens` with the calibration's numbers.
+/// The plant of a calibration: the shipped `rana-pipiens` with the calibration's numbers, times
+/// rounded to 0.1 ms and distances to 0.01 mm as they are converted to SI (an integer count of
+/// the step over a power of ten: the double a parameter file spells, e.g. 0.0467, not
+/// 46.7 × 1e-3 = 0.046700000000000005).
 pub fn build(c: &Calibration) -> PlantParams {
+    let to_s = |ms: f64| (ms * 10.0).round() / 1e4;
+    let to_m = |mm: f64| (mm * 100.0).round() / 1e5;
     let mut p = PlantParams::preset("rana-pipiens").expect("rana-pipiens");
     for s in &mut p.segments[1..] {
         s.axial.as_mut().expect("soft tongue segments").viscosity_pa_s = c.viscosity_pa_s;
     }
     let jaw = p.strike.jaw.as_mut().unwrap();
-    jaw.opening_torque_n_m = c.opening_dyn_cm * 1e-7;
-    jaw.opening_onset_s = c.opening_onset_ms * 1e-3;
-    jaw.opening_duration_s = c.opening_duration_ms.map(|d| d * 1e-3);
-    jaw.closing_torque_n_m = c.closing_dyn_cm * 1e-7;
-    jaw.closing_onset_s = c.closing_onset_ms * 1e-3;
-    jaw.closing_duration_s = Some(c.closing_duration_ms * 1e-3);
+    jaw.opening_torque_n_m = c.opening_dyn_cm / 1e7;
+    jaw.opening_onset_s = to_s(c.opening_onset_ms);
+    jaw.opening_duration_s = c.opening_duration_ms.map(to_s);
+    jaw.closing_torque_n_m = c.closing_dyn_cm / 1e7;
+    jaw.closing_onset_s = to_s(c.closing_onset_ms);
+    jaw.closing_duration_s = Some(to_s(c.closing_duration_ms));
     for e in &mut p.strike.excitations {
         match e.muscle.as_str() {
-            "gg" => e.bursts[0].offset_s = c.gg_offset_ms * 1e-3,
+            "gg" => e.bursts[0].offset_s = to_s(c.gg_offset_ms),
             "hg" => {
                 e.bursts =
-                    vec![Burst { onset_s: c.hg_onset_ms * 1e-3, offset_s: c.hg_offset_ms * 1e-3, level: c.hg_level }]
+                    vec![Burst { onset_s: to_s(c.hg_onset_ms), offset_s: to_s(c.hg_offset_ms), level: c.hg_level }]
             }
             _ => {}
         }
     }
     let h = p.hyoid.as_mut().unwrap();
-    let [t1, t2, t3, t4] = c.hyoid_times_ms.map(|t| t * 1e-3);
-    let (fwd, back) = (c.hyoid_forward_mm * 1e-3, -c.hyoid_back_mm * 1e-3);
+    let [t1, t2, t3, t4] = c.hyoid_times_ms.map(to_s);
+    let (fwd, back) = (to_m(c.hyoid_forward_mm), -to_m(c.hyoid_back_mm));
     h.keyframes = [(0.0, 0.0), (t1, fwd), (t2, fwd), (t3, back), (t4, 0.0)]
         .map(|(time_s, x)| HyoidKeyframe { time_s, offset_m: [x, 0.0] })
         .to_vec();

@@ -83,7 +83,8 @@ pub fn de(
 /// each other with probability 0.3 by a Gaussian (a sum of 12 uniforms) of `sigma` × the bound's
 /// width, sigma × 1.5 on success and × 0.9^(1/4) on failure (the 1/5 rule), not below
 /// SIGMA_FLOOR (default 0.01). FREEZE=i,j,... holds those numbers at their start values. Stops
-/// early at a score of 0. Returns the best numbers.
+/// early at a score of 0, and after EVALS evaluations if that is set (a budget that does not
+/// depend on the machine's speed, so a run is repeatable). Returns the best numbers.
 pub fn local(bounds: &[(f64, f64)], x0: &[f64], score: &dyn Fn(&[f64]) -> Scored, seconds: f64, seed: u64) -> Vec<f64> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let np = bounds.len();
@@ -97,7 +98,8 @@ pub fn local(bounds: &[(f64, f64)], x0: &[f64], score: &dyn Fn(&[f64]) -> Scored
     let floor: f64 = std::env::var("SIGMA_FLOOR").map_or(0.01, |v| v.parse().unwrap());
     let start = std::time::Instant::now();
     let mut evals = 0usize;
-    while start.elapsed().as_secs_f64() < seconds {
+    let budget: usize = std::env::var("EVALS").map_or(usize::MAX, |v| v.parse().expect("EVALS"));
+    while start.elapsed().as_secs_f64() < seconds && evals < budget {
         let mut x = best.clone();
         let k = free[rng.random_range(0..free.len())];
         for (i, xi) in x.iter_mut().enumerate() {
