@@ -24,7 +24,8 @@
 //! * `-- eval`: the shipped preset, the strike before this search and the start, each scored;
 //! * `-- toml`: the start's plant as a parameter file.
 //!
-//! The start is START=FILE (a previous run's "x =" line) or the shipped preset's numbers;
+//! The start is START=before (the strike the preset had before this search), START=FILE (a
+//! previous run's "x =" line) or the shipped preset's numbers;
 //! SHOW_VARIANTS=1 prints every variant's measures.
 #[path = "species/cycle.rs"]
 mod cycle;
@@ -249,8 +250,12 @@ fn score_x(x: &[f64]) -> search::Scored {
     score(&from_vec(x.try_into().expect("NP numbers")))
 }
 
-/// The start: START=FILE or the shipped preset's numbers.
+/// The start: START=before (the strike before this search, [`rana::BEFORE`]), START=FILE or the
+/// shipped preset's numbers.
 fn start() -> [f64; NP] {
+    if std::env::var("START").is_ok_and(|v| v == "before") {
+        return to_vec(&rana::BEFORE);
+    }
     search::start_from_env(to_vec(&shipped()).to_vec()).try_into().expect("NP numbers")
 }
 
