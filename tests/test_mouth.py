@@ -24,11 +24,17 @@ GOLDEN = {
 }
 #: The presets held to the mouth issue's capture-cycle calibration targets (litoria's timing).
 MOUTH_PRESETS = ["litoria-caerulea", "L-1", "L-2", "L-3", "litoria-caerulea-soft"]
-#: ... and every preset whose default strike brings the tongue back into the shut mouth, held to
+#: ... and the presets whose tongue runs out and back without hanging below the jaw tip, held to
 #: the path and bone tests: rana-pipiens too (its own targets, rust/frogtongue/tests/species.rs
-#: and docs/model.md §8). bufo-marinus's tongue is not back in the mouth at the end (§8), so it is
-#: held to its species targets alone (tests/test_species.py).
+#: and docs/model.md §8).
 CYCLE_PRESETS = MOUTH_PRESETS + ["rana-pipiens"]
+#: Every preset whose default strike brings the tongue back into the shut mouth, held to the bone
+#: test: bufo-marinus too, whose flung tongue hangs down to about 65 degrees below the jaw tip in
+#: front of the lower jaw (docs/model.md §8; tests/test_species.py holds its path).
+BONE_PRESETS = CYCLE_PRESETS + ["bufo-marinus"]
+#: How long a default strike is simulated (s): 300 ms, or 250 ms x r for the 150 g toad (r the
+#: time factor of dynamic similarity, docs/model.md §8).
+STRIKE_S = {"bufo-marinus": 0.25 * 5 ** (1 / 3)}
 
 
 def digest(*arrays) -> str:
@@ -93,15 +99,21 @@ def deepest_penetration_m(plant, result, step_m=1e-4):
     names = [s["name"] for s in d["segment"]]
     radii = [s.get("capsule_radius_m", (s.get("shape") or {}).get("radius_m")) for s in d["segment"]]
     body_of = {b["name"]: (0 if b["body"] == "ground" else names.index(b["body"]) + 1) for b in d["bone"]}
+    # A soft segment thins as it stretches (constant volume: r = r0 * sqrt(rest / length),
+    # docs/model.md §8); its rest length is its length_m, and soft_length_m lists the soft
+    # segments in chain order.
+    soft = [k for k, s in enumerate(d["segment"]) if s.get("axial")]
     worst = 0.0
     for i in range(result.n_samples):
         polys = _polygons(plant, result, i)
+        thin = {k: np.sqrt(d["segment"][k]["length_m"] / result.soft_length_m[i, j]) for j, k in enumerate(soft)}
         for bone, poly in zip(d["bone"], polys):
             for k, r in enumerate(radii):
                 # A capsule is tested against bones of bodies proximal to its parent (not the one
                 # it is hinged to): the tongue's attachment at the symphysis is not a contact.
                 if r is None or k <= body_of[bone["name"]]:
                     continue
+                r = r * thin.get(k, 1.0)
                 a, b = result.joint_xy_m[i, k], result.joint_xy_m[i, k + 1]
                 for s in np.linspace(0.0, 1.0, int(np.ceil(np.hypot(*(b - a)) / step_m)) + 1):
                     worst = max(worst, r - _signed_distance(poly, a + (b - a) * s))
@@ -111,7 +123,7 @@ def deepest_penetration_m(plant, result, step_m=1e-4):
 @functools.lru_cache(maxsize=None)
 def _default_strike(name):
     plant = Plant.preset(name)
-    return name, plant, plant.simulate(0.30, output_rate_hz=500.0)
+    return name, plant, plant.simulate(STRIKE_S.get(name, 0.30), output_rate_hz=500.0)
 
 
 @pytest.fixture(params=MOUTH_PRESETS)
@@ -121,6 +133,11 @@ def mouth_cycle(request):
 
 @pytest.fixture(params=CYCLE_PRESETS)
 def cycle(request):
+    return _default_strike(request.param)
+
+
+@pytest.fixture(params=BONE_PRESETS)
+def bone_cycle(request):
     return _default_strike(request.param)
 
 
@@ -180,12 +197,13 @@ def test_the_tongue_tip_runs_out_and_back_without_whipping_under_the_head(cycle)
     assert steepest <= 60.0 and excursions == 1, (name, steepest, excursions)
 
 
-def test_no_tongue_point_enters_bone_in_the_default_strikes(cycle):
-    name, plant, r = cycle
+def test_no_tongue_point_enters_bone_in_the_default_strikes(bone_cycle):
+    name, plant, r = bone_cycle
     sub = r.n_samples // 150 or 1
     # Independent geometry (numpy, every 0.1 mm along each capsule, every 2nd sample) ...
     thin = type("R", (), {"n_samples": len(range(0, r.n_samples, sub)), "joint_xy_m": r.joint_xy_m[::sub],
-                          "theta_rad": r.theta_rad[::sub]})
+                          "theta_rad": r.theta_rad[::sub],
+                          "soft_length_m": r.soft_length_m[::sub] if plant.n_soft else None})
     assert deepest_penetration_m(plant, thin) < 2e-4, name
     # ... and the contact model's own depth at every sample.
     assert r.contact_depth_m.max() < 2e-4, name

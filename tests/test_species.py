@@ -1,7 +1,8 @@
 """The species presets ``rana-pipiens`` and ``bufo-marinus`` (issue 11 item 3, docs/model.md §8)
 from Python: ``Plant.simulate`` runs their default strike and the tongue stretches as the Rust
-targets say (rust/frogtongue/tests/species.rs), and every env runs them: random-action episodes
-without divergence, every observation inside the space."""
+targets say (rust/frogtongue/tests/species.rs), the capture cycle survives small changes of the
+strike's strength numbers, and every env runs them: random-action episodes without divergence,
+every observation inside the space."""
 
 import gymnasium as gym
 import numpy as np
@@ -49,21 +50,34 @@ def _perturbed(name, knob, factor):
     return Plant.from_dict(d)
 
 
+#: Each species' capture cycle: how long it is simulated (s; 300 ms for the leopard frog, as
+#: examples/calibrate_rana.rs measures it; 250 ms x r for the 150 g toad, r = (150/30)^(1/3) the
+#: time factor of dynamic similarity, as examples/calibrate_bufo.rs) and how steeply the tip may
+#: hang below the jaw tip on its way out and back (degrees; docs/model.md §8: rana's tip stays
+#: about level with the jaw tip, bufo's flung tongue hangs down to about 65 degrees in front of the
+#: lower jaw, not round under the head).
+CYCLE = {"rana-pipiens": (0.30, 60.0), "bufo-marinus": (0.25 * 5 ** (1 / 3), 70.0)}
+
+
 @pytest.mark.parametrize("factor", [0.97, 1.03])
 @pytest.mark.parametrize("knob", ["opening_torque_n_m", "closing_torque_n_m", "hg_level"])
-def test_rana_pipiens_capture_cycle_survives_three_percent_changes_of_its_strength_numbers(knob, factor):
-    # The calibration is not a knife's edge (examples/calibrate_rana.rs, docs/model.md §8): with
-    # either jaw torque or the HG level 3 % off, the tongue still stretches into its range, runs
-    # straight out and back once, and ends inside the shut mouth.
+@pytest.mark.parametrize("name", SPECIES)
+def test_the_species_capture_cycle_survives_three_percent_changes_of_its_strength_numbers(name, knob, factor):
+    # The calibrations are not a knife's edge (examples/calibrate_rana.rs and calibrate_bufo.rs,
+    # docs/model.md §8): with either jaw torque or the HG level 3 % off, the tongue still
+    # stretches into its range, runs out and back once, and ends inside the shut mouth with no
+    # tongue point deeper than 0.2 mm into bone.
     from test_mouth import tongue_path
 
-    plant = _perturbed("rana-pipiens", knob, factor)
+    plant = _perturbed(name, knob, factor)
     fine = plant.simulate(0.25, output_rate_hz=1e4)  # every step: the peak length is brief
     rest = sum(s["length_m"] for s in plant.segments[1:])
-    assert 1.20 <= fine.soft_length_m.sum(axis=1).max() / rest <= 1.40
-    r = plant.simulate(0.30, output_rate_hz=500.0)  # the path as tests/test_mouth.py samples it
+    lo, hi = SPECIES[name]
+    assert lo <= fine.soft_length_m.sum(axis=1).max() / rest <= hi
+    duration, steepest_max = CYCLE[name]
+    r = plant.simulate(duration, output_rate_hz=500.0)  # the path as tests/test_mouth.py samples it
     steepest, excursions = tongue_path(plant, r)
-    assert steepest <= 60.0 and excursions == 1, (steepest, excursions)
+    assert steepest <= steepest_max and excursions == 1, (steepest, excursions)
     jaw_len = plant.segments[0]["length_m"]
     assert r.gape_deg[-1] <= 1.0 and np.all(r.joint_xy_m[-1, 2:, 0] < jaw_len + 1e-4)
     assert r.contact_depth_m.max() < 2e-4

@@ -1,17 +1,23 @@
 //! The search that calibrated `bufo-marinus`'s default strike (docs/model.md §8) over the numbers
 //! of [`bufo::Calibration`], each candidate built by `examples/species/bufo.rs` and measured with
-//! `soft::strike_metrics` and the capture-cycle checks of `tests/species.rs` over 250 ms × r.
-//! The score is the sum of squared, scaled target violations (0: every target met with margin).
+//! `soft::strike_metrics` and the capture-cycle checks of `examples/species/cycle.rs` over
+//! 250 ms × r. The score is the sum of squared, scaled target violations (0: every target met
+//! with margin); a candidate is scored on its numbers rounded to a parameter file's digits, and
+//! with ROBUST=f (default 0) by the worst of them and of its jaw torques and HG level changed by
+//! ±f, one at a time.
 //!
 //! * `cargo run --release -p frogtongue --example calibrate_bufo -- de GENERATIONS SEED POPULATION`:
 //!   a global search, differential evolution (`frogtongue::fit::de_maximize_from`, best/1/bin)
 //!   over the whole box, the start one member of its first population;
 //! * `-- SECONDS SEED`: a local (1+1) evolution strategy with the 1/5 success rule from the start;
-//! * `-- eval` scores the two candidates of `examples/species/bufo.rs`, `-- toml` prints the
-//!   start's plant as a parameter file (for `soft_strike`).
+//! * `-- eval` scores the shipped preset as loaded, [`bufo::SHIPPED`] rounded and with its
+//!   variants, and the two earlier candidates of `examples/species/bufo.rs` as they stand;
+//! * `-- toml` prints the start's plant, rounded, as the preset file (with START unset: the
+//!   shipped presets/bufo-marinus.toml, byte for byte).
 //!
-//! The start is START=FILE (the 20 numbers of a previous run's "x =" line) or
-//! `bufo::CALIBRATION`. Both searches print the best as the 20 numbers and as a Rust literal.
+//! The start is START=FILE (the 21 numbers of a previous run's "x =" line) or
+//! [`bufo::SHIPPED`]. Both searches print the best as the 21 numbers and, rounded, as a Rust
+//! literal. SHOW_VARIANTS=1 prints every variant's measures.
 #[path = "species/bufo.rs"]
 mod bufo;
 #[path = "species/cycle.rs"]
@@ -45,9 +51,10 @@ const BOUNDS: [(f64, f64); NP] = [
     (40.0, 300.0),   // hyoid t4
     (0.0, 5.0),      // hyoid_forward_mm
     (0.0, 20.0),     // hyoid_back_mm
+    (-90.0, 60.0),   // symphysis_lower_deg
 ];
 /// How many numbers are searched.
-const NP: usize = 20;
+const NP: usize = 21;
 
 fn to_vec(c: &Calibration) -> [f64; NP] {
     let h = c.hyoid_times_ms;
@@ -72,6 +79,7 @@ fn to_vec(c: &Calibration) -> [f64; NP] {
         h[3],
         c.hyoid_forward_mm,
         c.hyoid_back_mm,
+        c.symphysis_lower_deg,
     ]
 }
 
@@ -94,22 +102,27 @@ fn from_vec(x: &[f64; NP]) -> Calibration {
         hyoid_times_ms: [x[14], x[15], x[16], x[17]],
         hyoid_forward_mm: x[18],
         hyoid_back_mm: x[19],
+        symphysis_lower_deg: x[20],
     }
 }
 
-/// Score a calibration (lower is better; 0 meets every target with margin) and describe it.
-fn score(c: &Calibration) -> (f64, String) {
+/// Score a calibration as given (lower is better; 0 meets every target with margin) and describe it.
+fn score_one(c: &Calibration) -> (f64, String) {
     let v = to_vec(c);
     // Ordered times: bursts and hyoid keyframes.
     if v[12] < v[11] + 5.0 || !(v[14] < v[15] && v[15] < v[16] && v[16] < v[17]) {
         return (1e9, "unordered".into());
     }
-    let p = bufo::build(c);
+    let Ok(model) = Model::new(bufo::build(c)) else { return (1e9, "invalid".into()) };
+    score_model(&model, c.hg_onset_ms)
+}
+
+/// Score a plant's default strike (`hg_onset_ms`: its HG burst's onset at the 30 g size).
+fn score_model(model: &Model, hg_onset_ms: f64) -> (f64, String) {
     let r = bufo::time_factor();
-    let Ok(model) = Model::new(p) else { return (1e9, "invalid".into()) };
     let duration = bufo::duration_s();
-    let Ok(m) = frogtongue::soft::strike_metrics(&model, duration) else { return (1e9, "diverged".into()) };
-    let cc = match capture_cycle(&model, duration, r) {
+    let Ok(m) = frogtongue::soft::strike_metrics(model, duration) else { return (1e9, "diverged".into()) };
+    let cc = match capture_cycle(model, duration, r) {
         Some(cc) => cc,
         None => return (1e9, "diverged".into()),
     };
@@ -117,7 +130,7 @@ fn score(c: &Calibration) -> (f64, String) {
     let mut terms = vec![
         band(m.peak_length, 1.64, 1.96, 0.03),
         band(m.protraction_m, 0.0175, 0.0235, 0.001),
-        (40.0 - m.peak_tip_acceleration_g).max(0.0) / 5.0,
+        (40.0 - m.peak_tip_acceleration_g).max(0.0) / 5.0 + (m.peak_tip_acceleration_g - 500.0).max(0.0) / 50.0,
         (m.min_length_before_symphysis - 0.96).max(0.0) / 0.005 + f64::from(m.min_length_s >= m.passes_symphysis_s),
         // Inertial: the longest tongue comes after the tip has passed over the symphysis.
         f64::from(m.peak_length_s.partial_cmp(&m.passes_symphysis_s) != Some(std::cmp::Ordering::Greater)),
@@ -138,7 +151,7 @@ fn score(c: &Calibration) -> (f64, String) {
         (cc.open_after_shut_deg - 2.0).max(0.0) / 1.0,
         // Elongation under its own momentum: the longest tongue comes before the hyoglossus
         // burst starts (so the stretch is the fling's, not a recoil from a hyoglossus squeeze).
-        (m.peak_length_s - c.hg_onset_ms * r * 1e-3).max(0.0) / 0.005,
+        (m.peak_length_s - hg_onset_ms * r * 1e-3).max(0.0) / 0.005,
     ];
     match cc.shut_s {
         None => terms.push(5.0 + cc.end_gape_deg / 5.0),
@@ -186,9 +199,38 @@ fn score(c: &Calibration) -> (f64, String) {
     (s, d)
 }
 
-/// The start: START=FILE (a previous run's "x =" line) or `bufo::CALIBRATION`.
+/// The score of a calibration as it would ship: the worst over its numbers rounded
+/// ([`bufo::rounded`]) and ROBUST-sized changes of its strength numbers (ROBUST, default 0: the
+/// opening and closing torques and the HG level each × (1 ± ROBUST), one at a time). The
+/// description is the rounded numbers' own; SHOW_VARIANTS=1 prints every variant's.
+fn score(c: &Calibration) -> (f64, String) {
+    let c = bufo::rounded(c);
+    let robust: f64 = std::env::var("ROBUST").map_or(0.0, |v| v.parse().expect("ROBUST"));
+    let mut variants = vec![c];
+    if robust > 0.0 {
+        for f in [1.0 - robust, 1.0 + robust] {
+            variants.push(Calibration { opening_dyn_cm: c.opening_dyn_cm * f, ..c });
+            variants.push(Calibration { closing_dyn_cm: c.closing_dyn_cm * f, ..c });
+            variants.push(Calibration { hg_level: c.hg_level * f, ..c });
+        }
+    }
+    let (mut worst, mut nominal) = (0.0f64, String::new());
+    for (i, v) in variants.iter().enumerate() {
+        let (s, d) = score_one(v);
+        if std::env::var("SHOW_VARIANTS").is_ok() {
+            println!("  variant {i}: {s:.4} {d}");
+        }
+        if i == 0 {
+            nominal = d;
+        }
+        worst = worst.max(s);
+    }
+    (worst, format!("{nominal} | worst of {} variants {worst:.4}", variants.len()))
+}
+
+/// The start: START=FILE (a previous run's "x =" line) or [`bufo::SHIPPED`].
 fn start() -> [f64; NP] {
-    search::start_from_env(to_vec(&bufo::CALIBRATION).to_vec()).try_into().expect("20 numbers")
+    search::start_from_env(to_vec(&bufo::SHIPPED).to_vec()).try_into().expect("21 numbers")
 }
 
 /// The score of a searched vector.
@@ -199,16 +241,25 @@ fn score_x(x: &[f64]) -> search::Scored {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().is_some_and(|a| a == "eval") {
+        let model = Model::preset("bufo-marinus").expect("bufo-marinus");
+        let (s, d) = score_model(&model, bufo::SHIPPED.hg_onset_ms);
+        println!("shipped preset (as loaded): score {s:.4}\n{d}");
+        let (s, d) = score(&bufo::SHIPPED);
+        println!("SHIPPED, rounded + variants: score {s:.4}\n{d}");
         for (name, c) in [("CALIBRATION", bufo::CALIBRATION), ("WITHOUT_PATH_TERMS", bufo::WITHOUT_PATH_TERMS)] {
-            let (s, d) = score(&c);
+            let (s, d) = score_one(&c);
             println!("{name}: score {s:.4}\n{d}");
+        }
+        if std::env::var("START").is_ok() {
+            let (s, d) = score(&from_vec(&start()));
+            println!("START (rounded): score {s:.4}\n{d}\n{:#?}", bufo::rounded(&from_vec(&start())));
         }
         return;
     }
     if args.first().is_some_and(|a| a == "toml") {
-        // The plant of START (or `bufo::CALIBRATION`) as a parameter file, for soft_strike.
-        let c = from_vec(&start());
-        print!("{}", bufo::build(&c).to_toml_string());
+        // The plant of START (or `bufo::SHIPPED`), rounded, as a parameter file.
+        let c = bufo::rounded(&from_vec(&start()));
+        print!("{}{}", bufo::PRESET_HEADER, bufo::preset(&c).to_toml_string());
         return;
     }
     if args.first().is_some_and(|a| a == "de") {
@@ -216,7 +267,7 @@ fn main() {
         let seed: u64 = args.get(2).map_or(1, |a| a.parse().expect("SEED"));
         let population: usize = args.get(3).map_or(60, |a| a.parse().expect("POPULATION"));
         let best = search::de(&BOUNDS, &start(), &score_x, generations, seed, population);
-        println!("{:#?}", from_vec(best[..].try_into().expect("NP numbers")));
+        println!("{:#?}", bufo::rounded(&from_vec(best[..].try_into().expect("NP numbers"))));
         return;
     }
     let seconds: f64 = args.first().map_or(600.0, |a| a.parse().expect("SECONDS"));

@@ -6,8 +6,12 @@ use frogtongue::Model;
 
 /// The default strike over 250 ms (the soft_strike example's duration).
 fn metrics(name: &str) -> StrikeMetrics {
+    metrics_over(name, 0.25)
+}
+
+fn metrics_over(name: &str, duration_s: f64) -> StrikeMetrics {
     let model = Model::preset(name).unwrap();
-    strike_metrics(&model, 0.25).unwrap()
+    strike_metrics(&model, duration_s).unwrap()
 }
 
 /// The mouth stays intact: no tongue point deeper than 0.2 mm into bone, and the mouth shut with
@@ -30,8 +34,10 @@ fn rana_pipiens_tongue_stretches_to_120_to_140_percent_under_its_own_momentum() 
 }
 
 #[test]
-fn bufo_marinus_shortens_first_then_stretches_to_160_to_200_percent_and_reaches_2_cm() {
-    let m = metrics("bufo-marinus");
+fn bufo_marinus_shortens_first_then_stretches_to_160_to_200_percent_reaches_2_cm_and_comes_back_into_the_mouth() {
+    // Over its capture cycle: 250 ms × r, r = (150 g / 30 g)^(1/3), the time factor of dynamic
+    // similarity (docs/model.md §8).
+    let m = metrics_over("bufo-marinus", 0.25 * 5f64.cbrt());
     // Noel et al. 2017: the cane toad tongue extends to ~180 % of its length.
     assert!((1.60..=2.00).contains(&m.peak_length), "{m:?}");
     // Nishikawa & Cannatella 1991: protraction ~2 cm in Bufo marinus (here within 25 %).
@@ -42,9 +48,9 @@ fn bufo_marinus_shortens_first_then_stretches_to_160_to_200_percent_and_reaches_
     // symphysis), then elongates under its own momentum after it has passed.
     assert!(m.min_length_before_symphysis < 0.97 && m.min_length_s < m.passes_symphysis_s, "{m:?}");
     assert!(m.peak_length_s > m.passes_symphysis_s, "{m:?}");
-    // The mouth is not broken: no tongue point deeper than 0.2 mm into bone. (The tongue is
-    // not back in the shut mouth at the end of this strike: docs/model.md §8.)
-    assert!(m.max_depth_m < 2e-4, "{m:?}");
+    // A capture cycle: no tongue point deeper than 0.2 mm into bone, and the mouth shut on the
+    // tongue within 100-250 ms × r of the mouth issue's cycle, and still at the end.
+    assert_mouth_holds(&m, 0.25 * 5f64.cbrt());
 }
 
 #[test]
