@@ -24,9 +24,9 @@ GOLDEN = {
 }
 #: The presets held to the mouth issue's capture-cycle calibration targets (litoria's timing).
 MOUTH_PRESETS = ["litoria-caerulea", "L-1", "L-2", "L-3", "litoria-caerulea-soft"]
-#: ... and the presets whose tongue runs out and back without hanging below the jaw tip, held to
-#: the path and bone tests: rana-pipiens too (its own targets, rust/frogtongue/tests/species.rs
-#: and docs/model.md §8).
+#: ... and the presets whose tongue runs out and back without hanging more than 60 degrees below
+#: the jaw tip, held to the path and bone tests: rana-pipiens too (its own targets,
+#: rust/frogtongue/tests/species.rs and docs/model.md §8).
 CYCLE_PRESETS = MOUTH_PRESETS + ["rana-pipiens"]
 #: Every preset whose default strike brings the tongue back into the shut mouth, held to the bone
 #: test: bufo-marinus too, whose flung tongue hangs down to about 65 degrees below the jaw tip in

@@ -49,7 +49,7 @@ fn bufo_marinus_shortens_first_then_stretches_to_160_to_200_percent_reaches_2_cm
     assert!(m.min_length_before_symphysis < 0.97 && m.min_length_s < m.passes_symphysis_s, "{m:?}");
     assert!(m.peak_length_s > m.passes_symphysis_s, "{m:?}");
     // A capture cycle: no tongue point deeper than 0.2 mm into bone, and the mouth shut on the
-    // tongue within 100-250 ms × r of the mouth issue's cycle, and still at the end.
+    // tongue within the cycle's 250 ms × r, and still at its end.
     assert_mouth_holds(&m, 0.25 * 5f64.cbrt());
 }
 
