@@ -214,18 +214,7 @@ fn score(c: &Calibration) -> (f64, String) {
             variants.push(Calibration { hg_level: c.hg_level * f, ..c });
         }
     }
-    let (mut worst, mut nominal) = (0.0f64, String::new());
-    for (i, v) in variants.iter().enumerate() {
-        let (s, d) = score_one(v);
-        if std::env::var("SHOW_VARIANTS").is_ok() {
-            println!("  variant {i}: {s:.4} {d}");
-        }
-        if i == 0 {
-            nominal = d;
-        }
-        worst = worst.max(s);
-    }
-    (worst, format!("{nominal} | worst of {} variants {worst:.4}", variants.len()))
+    search::worst_of(&variants, score_one)
 }
 
 /// The start: START=FILE (a previous run's "x =" line) or [`bufo::SHIPPED`].

@@ -230,20 +230,10 @@ fn score(c: &Calibration) -> search::Scored {
             variants.push(Calibration { hg_level: c.hg_level * f, ..c });
         }
     }
-    let mut worst = 0.0f64;
-    let mut nominal = String::new();
-    for (i, v) in variants.iter().enumerate() {
-        let Ok(model) = Model::new(rana::build(v)) else { return (1e9, "invalid".into()) };
-        let (s, d) = score_plant(&model, v.hg_onset_ms * 1e-3);
-        if std::env::var("SHOW_VARIANTS").is_ok() {
-            println!("  variant {i}: {s:.4} {d}");
-        }
-        if i == 0 {
-            nominal = d;
-        }
-        worst = worst.max(s);
-    }
-    (worst, format!("{nominal} | worst of {} variants {worst:.4}", variants.len()))
+    search::worst_of(&variants, |v| match Model::new(rana::build(v)) {
+        Ok(model) => score_plant(&model, v.hg_onset_ms * 1e-3),
+        Err(_) => (1e9, "invalid".into()),
+    })
 }
 
 fn score_x(x: &[f64]) -> search::Scored {

@@ -26,6 +26,24 @@ pub fn start_from_env(default: Vec<f64>) -> Vec<f64> {
     }
 }
 
+/// The worst score over `variants` of a candidate (the first is the candidate itself, whose
+/// description is kept), described as "… | worst of N variants S"; SHOW_VARIANTS=1 prints every
+/// variant's score and description.
+pub fn worst_of<C>(variants: &[C], score: impl Fn(&C) -> Scored) -> Scored {
+    let (mut worst, mut nominal) = (0.0f64, String::new());
+    for (i, v) in variants.iter().enumerate() {
+        let (s, d) = score(v);
+        if std::env::var("SHOW_VARIANTS").is_ok() {
+            println!("  variant {i}: {s:.4} {d}");
+        }
+        if i == 0 {
+            nominal = d;
+        }
+        worst = worst.max(s);
+    }
+    (worst, format!("{nominal} | worst of {} variants {worst:.4}", variants.len()))
+}
+
 /// Differential evolution for `generations` after the first population of `population` (the
 /// start and uniform draws); stops early at a score of 0. Returns the best numbers.
 pub fn de(
