@@ -234,8 +234,8 @@ pub fn preset(c: &Calibration) -> PlantParams {
          (lengths x r, masses x r^3, torques x r^3, times x r, r = 1.710) [proposed body mass]"
             .into(),
         format!(
-            "soft tongue: E = {} Pa [calibrated; far below the leopard frog's 4.2 kPa, Noel et al. 2017], eta = {} Pa*s x r \
-             [calibrated], lengths 0.5-{} L [calibrated]",
+            "soft tongue: E = {} Pa [calibrated; far below the leopard frog's 4.2 kPa, Noel et al. 2017], \
+             eta = {} Pa*s x r [calibrated], lengths 0.5-{} L [calibrated]",
             c.youngs_modulus_pa, c.viscosity_pa_s, c.max_stretch
         ),
         format!(
@@ -243,8 +243,9 @@ pub fn preset(c: &Calibration) -> PlantParams {
             c.symphysis_lower_deg
         ),
         format!("HG passive lpo = {} [calibrated] (litoria: 1.3)", c.hg_lpo),
-        "default strike (jaw pulses, GG burst end, HG burst, hyoid schedule) [calibrated: peak length 160-200 %, \
-         reach ~2 cm, tip > 30 g, two phases (Nishikawa & Gans 1996), back in the shut mouth; examples/calibrate_bufo.rs]"
+        "default strike (jaw pulses, GG burst end, HG burst, hyoid schedule) [calibrated: peak length \
+         160-200 %, reach ~2 cm, tip > 30 g, two phases (Nishikawa & Gans 1996), back in the shut mouth; \
+         examples/calibrate_bufo.rs]"
             .into(),
     ];
     p
