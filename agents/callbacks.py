@@ -12,13 +12,14 @@ itself (``agents.train._env_extras``).
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 from stable_baselines3.common.callbacks import BaseCallback
 
 from .train import set_initial_action
 
-__all__ = ["InitialAction"]
+__all__ = ["InitialAction", "LogStdSchedule"]
 
 
 class InitialAction(BaseCallback):
@@ -37,6 +38,49 @@ class InitialAction(BaseCallback):
     def _on_training_start(self) -> None:
         if self.model.num_timesteps == 0:  # a fresh model, not a continued run
             set_initial_action(self.model, self.action)
+
+    def _on_step(self) -> bool:
+        return True
+
+
+class LogStdSchedule(BaseCallback):
+    """Anneal a Gaussian policy's state-independent log std linearly from ``start`` to ``end``.
+
+    PPO's ``log_std`` is a trained parameter, but on TongueTrack its gradient is too weak to move
+    it: the exploration noise stays at its initial value (``train/std`` in ``progress.csv``), and the
+    noisy rollouts hide the millimetres the policy has to learn (docs/policies.md). This callback
+    takes ``log_std`` out of the optimization and sets it before every rollout to
+    ``start + (end - start) * f``, ``f`` the fraction of the run's timesteps done (0 at the first
+    rollout, clipped at 1). Deterministic evaluation (the mean action) does not read it.
+    """
+
+    def __init__(self, start: float, end: float, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.start, self.end = float(start), float(end)
+        self.kwargs = {"start": self.start, "end": self.end}  # recorded in train.json
+        if not (math.isfinite(self.start) and math.isfinite(self.end)):
+            raise ValueError(f"LogStdSchedule: start and end must be finite, got {start!r}, {end!r}")
+
+    def _log_std(self):
+        log_std = getattr(self.model.policy, "log_std", None)
+        if log_std is None or getattr(self.model, "use_sde", False):
+            raise ValueError("LogStdSchedule: needs a policy with a state-independent log_std (PPO/A2C without gSDE)")
+        return log_std
+
+    def value(self) -> float:
+        """The log std for the next rollout."""
+        total = max(int(getattr(self.model, "_total_timesteps", 0)), 1)
+        f = min(max(self.model.num_timesteps / total, 0.0), 1.0)
+        return self.start + (self.end - self.start) * f
+
+    def _on_training_start(self) -> None:
+        self._log_std().requires_grad_(False)
+
+    def _on_rollout_start(self) -> None:
+        import torch
+
+        with torch.no_grad():
+            self._log_std().fill_(self.value())
 
     def _on_step(self) -> bool:
         return True

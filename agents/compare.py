@@ -720,6 +720,9 @@ def main(argv=None) -> int:
     p.add_argument("--prey-ppo-steps", type=int, default=None)
     p.add_argument("--prey-sac-steps", type=int, default=None)
     p.add_argument("--prey-episodes", type=int, default=None, help="fresh prey per seed in the PreyCapture block")
+    p.add_argument("--train-trials", default=",".join(TRAIN_TRIALS),
+                   help="the tracking policies' training trials (comma-separated; later trials of a shipped "
+                        "individual, e.g. L-1_t4, are synthesized by the set's generator)")
     p.add_argument("--controllers", default=",".join(CONTROLLERS))
     p.add_argument("--prey-controllers", default=None,
                    help=f"rows of the {PREY} block (default: those of --controllers it has, of {PREY_CONTROLLERS}; "
@@ -756,7 +759,8 @@ def main(argv=None) -> int:
         p.error("--seeds: must be >= 1")
     seeds = a.seed_list if a.seed_list is not None else a.seeds
     run(a.out, quick=a.quick, seeds=seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
-        configs=configs, prey_controllers=prey_ctrl, fit_cache=a.fit_cache)
+        configs=configs, prey_controllers=prey_ctrl, fit_cache=a.fit_cache,
+        train_trials=[t for t in a.train_trials.split(",") if t])
     return 0
 
 

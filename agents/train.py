@@ -23,6 +23,7 @@ is installed; a progress bar is shown when tqdm and rich are installed. CPU only
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.util
 import json
 import os
@@ -99,14 +100,42 @@ def trial_family(env_id: str = TRACK) -> Optional[str]:
 
 
 def trials_by_id(ids: Sequence[str], env_id: str = TRACK) -> list:
-    """The shipped trials ``ids`` of the reference set ``env_id`` tracks (:func:`trial_family`)."""
+    """The trials ``ids`` of the reference set ``env_id`` tracks (:func:`trial_family`).
+
+    The shipped ones, and more from the set's own generator: an id of a shipped individual with a
+    trial number past its shipped ones (``L-1_t4`` when ``L-1_t1..t3`` ship) is that trial made by
+    :func:`frogtongue.synth.synthesize_trial` with the set's generator version and seed, so more
+    training trials can be drawn without touching the held-out ones (docs/policies.md).
+    """
     import frogtongue
 
-    have = {t.id: t for t in frogtongue.load_trials(family=trial_family(env_id))}
-    missing = [i for i in ids if i not in have]
+    family = trial_family(env_id)
+    have = {t.id: t for t in frogtongue.load_trials(family=family)}
+    shipped: dict = {}
+    for t in have:
+        ind, _, k = t.rpartition("_t")
+        shipped[ind] = max(shipped.get(ind, 0), int(k) if k.isdigit() else 0)
+    out, missing = [], []
+    for i in ids:
+        ind, sep, k = i.rpartition("_t")
+        if i in have:
+            out.append(have[i])
+        elif sep and k.isdigit() and ind in shipped and int(k) > shipped[ind]:
+            out.append(_synthesized(i, family))
+        else:
+            missing.append(i)
     if missing:
-        raise KeyError(f"unknown trial(s) {missing}; shipped: {sorted(have)}")
-    return [have[i] for i in ids]
+        raise KeyError(f"unknown trial(s) {missing}; shipped: {sorted(have)} (and later trials of those individuals, "
+                       f"synthesized)")
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _synthesized(trial_id: str, family: Optional[str]):
+    from frogtongue import synth
+
+    version = "v1" if family == "mallett-2001" else synth.DEFAULT_VERSION
+    return synth.synthesize_trial(trial_id, synth.DEFAULT_SEED, version=version).trial
 
 
 def env_kwargs(env_id: str, trials: Optional[Sequence[str]], extra: Optional[dict] = None) -> dict:
@@ -197,25 +226,44 @@ INITIAL_ACTION = "agents.callbacks.InitialAction"
 
 
 def _initial_action_from_callbacks(entry) -> Optional[list]:
-    """The ``action`` of the InitialAction item of an RL-Zoo ``callback`` entry (or None).
+    """The ``action`` of the InitialAction item of an RL-Zoo ``callback`` entry (or None)."""
+    return _config_callbacks(entry)[0]
+
+
+#: The other callbacks a config may name (RL-Zoo's ``{name: kwargs}``), run by agents.train as by RL Zoo.
+CONFIG_CALLBACKS = ("agents.callbacks.LogStdSchedule",)
+
+
+def _config_callbacks(entry) -> tuple:
+    """``(action, callbacks)`` of an RL-Zoo ``callback`` entry: the InitialAction item's ``action``
+    (or None) and instances of the :data:`CONFIG_CALLBACKS` items.
 
     RL Zoo's format: one callback or a list, each a dotted class name or ``{name: kwargs}``.
     agents.train runs no other callback from a config, so any other name is an error.
     """
+    from . import callbacks as cb
+
     items = entry if isinstance(entry, list) else [entry]
-    action = None
+    action, made = None, []
     for item in items:
         name, kwargs = (next(iter(item.items())) if isinstance(item, dict) and len(item) == 1 else (item, {}))
+        if name in CONFIG_CALLBACKS:
+            if not isinstance(kwargs, dict):
+                raise ValueError(f"callback: {name} takes keyword arguments, got {kwargs!r}")
+            made.append(getattr(cb, name.rsplit(".", 1)[1])(**kwargs))
+            continue
         if name != INITIAL_ACTION:
-            raise ValueError(f"callback: agents.train runs only {INITIAL_ACTION} from a config, got {item!r}")
+            raise ValueError(f"callback: agents.train runs only {(INITIAL_ACTION,) + CONFIG_CALLBACKS} from a config, "
+                             f"got {item!r}")
         if not isinstance(kwargs, dict) or set(kwargs) != {"action"}:
             raise ValueError(f"callback: {INITIAL_ACTION} takes exactly one argument, action; got {kwargs!r}")
         action = kwargs["action"]
-    return action
+    return action, made
 
 
 def _env_extras(cfg: dict) -> tuple:
-    """Pop ``env_kwargs``, the initial action and RL-Zoo's ``callback`` (not SB3 arguments) from an entry.
+    """Pop ``env_kwargs``, the initial action and RL-Zoo's ``callback`` (not SB3 arguments) from an entry:
+    ``(env_kwargs, initial action or None, the other config callbacks)``.
 
     The initial action is the ``action`` of the :class:`agents.callbacks.InitialAction` entry (RL-Zoo
     format, so ``python -m rl_zoo3.train`` runs the same file) or our own key ``action_init``
@@ -226,14 +274,14 @@ def _env_extras(cfg: dict) -> tuple:
         extra = eval(extra, {"dict": dict})  # RL-Zoo convention
     if "trials" in extra:
         raise ValueError("env_kwargs: give trials with --train-trials/--eval-trials, not in the config")
-    from_callback = _initial_action_from_callbacks(cfg.pop("callback")) if cfg.get("callback") else None
+    from_callback, made = _config_callbacks(cfg.pop("callback")) if cfg.get("callback") else (None, [])
     init = cfg.pop("action_init", None)
     init = from_callback if init is None else init
     if init is not None:
         init = [float(v) for v in init]
         if not all(-1.0 <= v <= 1.0 for v in init):
             raise ValueError(f"action_init: every entry must be in [-1, 1], got {init}")
-    return dict(extra), init
+    return dict(extra), init, made
 
 
 def set_initial_action(model, action: Sequence[float]) -> None:
@@ -294,7 +342,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     torch.set_num_threads(1)
     cfg = dict(config_entry) if config_entry is not None else load_config(algo, env_id, config)
     cfg.update(overrides or {})
-    extra, action_init = _env_extras(cfg)
+    extra, action_init, cfg_callbacks = _env_extras(cfg)
     from .residual import BASES_FILE, RESIDUAL_KEY, base_actions, fit_settings, parse_spec
 
     spec = parse_spec(cfg.pop(RESIDUAL_KEY, None))
@@ -324,7 +372,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         set_initial_action(model, action_init)
     formats = ["csv"] + (["tensorboard"] if importlib.util.find_spec("tensorboard") else [])
     model.set_logger(configure(str(out_dir), formats))
-    callbacks = []
+    callbacks = list(cfg_callbacks)
     if checkpoints:
         callbacks.append(CheckpointCallback(save_freq=max(timesteps // (4 * n_envs), 1),
                                             save_path=str(out_dir / "checkpoints"), name_prefix=algo,
@@ -356,6 +404,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
             "hyperparameters": {k: (repr(v) if k == "policy_kwargs" or isinstance(v, LinearSchedule) else v)
                                 for k, v in hyper.items()},
             "env_kwargs": extra, "action_init": action_init, "residual": spec,
+            "callbacks": [{f"{type(c).__module__}.{type(c).__name__}": c.kwargs} for c in cfg_callbacks],
             "residual_fit_seed": seed if spec is not None else None,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}
     (out_dir / "train.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")

@@ -73,7 +73,7 @@ def test_configs_load():
     from agents.train import _env_extras
 
     base = load_config("ppo", "frogtongue/TongueTrack-v0")
-    assert _env_extras(dict(base)) == ({"max_excitation": [0.4, 0.1]}, [0.0, -1.0, -1.0])
+    assert _env_extras(dict(base)) == ({"max_excitation": [0.4, 0.1]}, [0.0, -1.0, -1.0], [])
     assert _env_extras(dict(base, action_init=[0.5, -1.0, -1.0]))[1] == [0.5, -1.0, -1.0]  # our key wins
     with pytest.raises(ValueError, match="callback: agents.train runs only"):
         _env_extras(dict(base, callback=["rl_zoo3.callbacks.ParallelTrainCallback"]))
@@ -97,7 +97,9 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     log std (-N.N), ``lrN`` the learning rate (N e-4; none: 1e-3), ``w128`` 128-unit layers and
     ``ns1k`` 1,000 steps per env and update (batch 500); ``linNe-M`` a learning rate decaying linearly
     from N e-M; ``lookA_B_..`` the reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
-    randomization (F0 ± 10 %, masses ± 5 %); ``former`` the entry before the change."""
+    randomization (F0 ± 10 %, masses ± 5 %); ``gsde_stdNN`` gSDE at log std -N.N; ``schedAB_CD`` the
+    log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``former`` the
+    entry before the change."""
     import re
 
     import yaml
@@ -122,6 +124,23 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
         if name == "dr10":  # domain randomization: F0 x U(0.9, 1.1), segment masses x U(0.95, 1.05)
             want = dict(base, env_kwargs=dict(base["env_kwargs"], muscle_strength_range=[0.9, 1.1],
                                               segment_mass_range=[0.95, 1.05]))
+            assert cfg == want, f.name
+            continue
+        gsde = re.fullmatch(r"gsde_std(\d)(\d)", name)
+        if gsde:  # gSDE, the noise weights resampled every 250 steps (one episode), log std -N.N
+            pk = base["policy_kwargs"].replace(_log_std(base), f"log_std_init=-{gsde[1]}.{gsde[2]}")
+            assert cfg == dict(base, policy_kwargs=pk, use_sde=True, sde_sample_freq=250), f.name
+            continue
+        sched = re.fullmatch(r"sched(\d)(\d)_(\d)(\d)", name)
+        if sched:  # the log std annealed from -A.B to -C.D (agents.callbacks.LogStdSchedule)
+            start, end = -float(f"{sched[1]}.{sched[2]}"), -float(f"{sched[3]}.{sched[4]}")
+            assert _log_std(base) == f"log_std_init={start}", f.name
+            want = dict(base, callback=base["callback"] + [{"agents.callbacks.LogStdSchedule": {"start": start,
+                                                                                                "end": end}}])
+            assert cfg == want, f.name
+            continue
+        if name == "ctrl2ms":  # trained at a 2 ms control step (20 substeps of 0.1 ms)
+            want = dict(base, env_kwargs=dict(base["env_kwargs"], control_dt_s=0.002, physics_substeps=20))
             assert cfg == want, f.name
             continue
         lin = re.fullmatch(r"lin(\d)e-(\d)", name)
@@ -230,6 +249,71 @@ def test_lin_schedules_are_rl_zoos_and_survive_save_and_load(tmp_path):
     assert isinstance(pol.model.learning_rate, LinearSchedule) and pol.model.learning_rate.initial == 0.001
     action, _ = pol.predict(np.zeros(pol.model.observation_space.shape, np.float32), deterministic=True)
     assert np.all(np.isfinite(action))
+
+
+def test_log_std_schedule_sets_the_noise_before_every_rollout_and_is_recorded(tmp_path, monkeypatch):
+    """``agents.callbacks.LogStdSchedule`` (a config's RL-Zoo ``callback`` item): PPO's log std is
+    taken out of the optimization and set to start + (end - start) * (timesteps done / total) before
+    each rollout; train.json records it; a bad item or a gSDE policy is refused."""
+    import torch
+
+    from agents.callbacks import LogStdSchedule
+    from agents.train import _env_extras
+
+    entry = load_config("ppo", TRACK)
+    entry["callback"] = entry["callback"] + [{"agents.callbacks.LogStdSchedule": {"start": -1.5, "end": -3.5}}]
+    _, init, made = _env_extras(dict(entry))
+    assert init == [0.0, -1.0, -1.0] and [type(c) for c in made] == [LogStdSchedule]
+    assert made[0].kwargs == {"start": -1.5, "end": -3.5}
+    with pytest.raises(TypeError):
+        _env_extras(dict(entry, callback=[{"agents.callbacks.LogStdSchedule": {"start": -1.5}}]))
+    with pytest.raises(ValueError, match="finite"):
+        LogStdSchedule(start=float("nan"), end=-3.0)
+    seen = []
+    real = LogStdSchedule._on_rollout_start
+
+    def spy(self):
+        real(self)
+        seen.append((self.model.num_timesteps, self.model.policy.log_std.detach().clone(),
+                     self.model.policy.log_std.requires_grad))
+
+    monkeypatch.setattr(LogStdSchedule, "_on_rollout_start", spy)
+    train("ppo", timesteps=256, seed=0, out=str(tmp_path), train_trials=["L-1_t1"], eval_trials=["L-1_t1"],
+          checkpoints=False, progress_bar=False, eval_freq=0, config_entry=entry,
+          overrides=dict(n_steps=16, batch_size=64, n_epochs=1))
+    # 8 envs x 16 steps per rollout: rollouts start at 0 and 128 of the 256 timesteps
+    assert [n for n, *_ in seen] == [0, 128]
+    for n, v, grad in seen:
+        assert torch.equal(v, torch.full_like(v, -1.5 + (-3.5 + 1.5) * n / 256)) and not grad, (n, v, grad)
+    saved = json.loads((tmp_path / "train.json").read_text())
+    assert saved["callbacks"] == [{"agents.callbacks.LogStdSchedule": {"start": -1.5, "end": -3.5}}]
+    from stable_baselines3 import PPO
+
+    gsde = PPO("MlpPolicy", "Pendulum-v1", use_sde=True, n_steps=8, batch_size=8, device="cpu")
+    with pytest.raises(ValueError, match="state-independent log_std"):
+        gsde.learn(8, callback=LogStdSchedule(start=-1.0, end=-2.0))
+
+
+def test_later_trials_of_shipped_individuals_are_synthesized_by_the_sets_own_generator():
+    """``trials_by_id`` (``--train-trials``): shipped ids load, ``L-2_t4`` (past L-2's shipped
+    t1..t3) is the set's generator's trial 4 (same seed and version: v2 for -v1, v1 for -v0), and
+    an unknown individual or a malformed id fails naming it."""
+    from frogtongue import synth
+
+    shipped, later = trials_by_id(["L-1_t3", "L-2_t4"])
+    assert shipped.id == "L-1_t3" and later.id == "L-2_t4"
+    assert later.provenance["generator"] == "frogtongue.synth v2"
+    again = synth.synthesize_trial("L-2_t4").trial
+    assert np.array_equal(later.tongue_tip_xy_m, again.tongue_tip_xy_m, equal_nan=True)
+    assert np.array_equal(later.gape_rad, again.gape_rad, equal_nan=True)
+    # ... and differs from the shipped trials of that individual
+    assert not any(np.array_equal(later.gape_rad, t.gape_rad, equal_nan=True)
+                   for t in trials_by_id(["L-2_t1", "L-2_t2", "L-2_t3"]))
+    (v0,) = trials_by_id(["L-2_t4"], "frogtongue/TongueTrack-v0")
+    assert v0.provenance["generator"] == "frogtongue.synth v1"
+    for bad in ("L-9_t1", "L-1_tx", "L-1"):
+        with pytest.raises(KeyError, match=bad):
+            trials_by_id([bad])
 
 
 def test_checkpoint_selection_scores_every_checkpoint_and_picks_by_training_return(tmp_path, capsys):
