@@ -46,12 +46,13 @@ class InitialAction(BaseCallback):
 class LogStdSchedule(BaseCallback):
     """Anneal a Gaussian policy's state-independent log std linearly from ``start`` to ``end``.
 
-    PPO's ``log_std`` is a trained parameter, but on TongueTrack its gradient is too weak to move
-    it: the exploration noise stays at its initial value (``train/std`` in ``progress.csv``), and the
-    noisy rollouts hide the millimetres the policy has to learn (docs/policies.md). This callback
-    takes ``log_std`` out of the optimization and sets it before every rollout to
+    PPO's ``log_std`` is a trained parameter, but on TongueTrack it hardly moves: the exploration
+    noise stays near its initial value over a run (``train/std`` in ``progress.csv``). This
+    callback takes ``log_std`` out of the optimization and sets it before every rollout to
     ``start + (end - start) * f``, ``f`` the fraction of the run's timesteps done (0 at the first
-    rollout, clipped at 1). Deterministic evaluation (the mean action) does not read it.
+    rollout, clipped at 1), to test whether less noise late in training lets PPO learn the last
+    millimetres (measured: it does not, docs/policies.md). Deterministic evaluation (the mean
+    action) does not read it.
     """
 
     def __init__(self, start: float, end: float, verbose: int = 0) -> None:
