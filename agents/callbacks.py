@@ -19,7 +19,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from .train import set_initial_action
 
-__all__ = ["InitialAction", "LogStdSchedule"]
+__all__ = ["InitialAction", "LogStdSchedule", "PolicyAverage"]
 
 
 class InitialAction(BaseCallback):
@@ -82,6 +82,56 @@ class LogStdSchedule(BaseCallback):
 
         with torch.no_grad():
             self._log_std().fill_(self.value())
+
+    def _on_step(self) -> bool:
+        return True
+
+
+class PolicyAverage(BaseCallback):
+    """Finish training with an exponential moving average of the policy's parameters.
+
+    After each update past ``start`` (a fraction of the run's timesteps) every parameter of the
+    policy (actor and critic) is averaged into ``avg = decay * avg + (1 - decay) * param``; when
+    training ends the averages replace the parameters, so the saved model is the average of the
+    last updates (an effective window of about 1 / (1 - decay) of them) rather than the last one.
+    Floating-point buffers follow the same rule; the optimizer state is left as it is.
+    """
+
+    def __init__(self, start: float = 0.5, decay: float = 0.9, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.start, self.decay = float(start), float(decay)
+        if not 0.0 <= self.start < 1.0:
+            raise ValueError(f"PolicyAverage: start must be in [0, 1), got {start!r}")
+        if not 0.0 <= self.decay < 1.0:
+            raise ValueError(f"PolicyAverage: decay must be in [0, 1), got {decay!r}")
+        self.kwargs = {"start": self.start, "decay": self.decay}  # recorded in train.json
+        self.averaged = 0  # updates averaged so far
+        self._avg = None
+
+    def _accumulate(self) -> None:
+        import torch
+
+        total = max(int(getattr(self.model, "_total_timesteps", 0)), 1)
+        if self.model.num_timesteps <= self.start * total:
+            return
+        state = self.model.policy.state_dict()
+        with torch.no_grad():
+            if self._avg is None:
+                self._avg = {k: v.detach().clone() for k, v in state.items()}
+            else:
+                for k, v in state.items():
+                    if v.is_floating_point():
+                        self._avg[k].mul_(self.decay).add_(v.detach(), alpha=1.0 - self.decay)
+        self.averaged += 1
+
+    def _on_rollout_start(self) -> None:  # the policy has just been updated (not before the first rollout)
+        if self.model.num_timesteps > 0:
+            self._accumulate()
+
+    def _on_training_end(self) -> None:
+        self._accumulate()  # the last update
+        if self._avg is not None:
+            self.model.policy.load_state_dict(self._avg)
 
     def _on_step(self) -> bool:
         return True

@@ -231,7 +231,7 @@ def _initial_action_from_callbacks(entry) -> Optional[list]:
 
 
 #: The other callbacks a config may name (RL-Zoo's ``{name: kwargs}``), run by agents.train as by RL Zoo.
-CONFIG_CALLBACKS = ("agents.callbacks.LogStdSchedule",)
+CONFIG_CALLBACKS = ("agents.callbacks.LogStdSchedule", "agents.callbacks.PolicyAverage")
 
 
 def _config_callbacks(entry) -> tuple:

@@ -98,7 +98,8 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     ``ns1k`` 1,000 steps per env and update (batch 500); ``linNe-M`` a learning rate decaying linearly
     from N e-M; ``lookA_B_..`` the reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
     randomization (F0 ± 10 %, masses ± 5 %); ``gsde_stdNN`` gSDE at log std -N.N; ``schedAB_CD`` the
-    log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``former`` the
+    log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``avgSS_DD`` the
+    saved policy an average of the late updates (after 0.SS of the run, decay 0.DD); ``former`` the
     entry before the change."""
     import re
 
@@ -137,6 +138,12 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
             assert _log_std(base) == f"log_std_init={start}", f.name
             want = dict(base, callback=base["callback"] + [{"agents.callbacks.LogStdSchedule": {"start": start,
                                                                                                 "end": end}}])
+            assert cfg == want, f.name
+            continue
+        avg = re.fullmatch(r"avg(\d\d)_(\d\d)", name)
+        if avg:  # the saved policy: an EMA (decay 0.DD) of the updates after 0.SS of the run
+            want = dict(base, callback=base["callback"] + [{"agents.callbacks.PolicyAverage": {
+                "start": int(avg[1]) / 100, "decay": int(avg[2]) / 100}}])
             assert cfg == want, f.name
             continue
         if name == "ctrl2ms":  # trained at a 2 ms control step (20 substeps of 0.1 ms)
@@ -292,6 +299,41 @@ def test_log_std_schedule_sets_the_noise_before_every_rollout_and_is_recorded(tm
     gsde = PPO("MlpPolicy", "Pendulum-v1", use_sde=True, n_steps=8, batch_size=8, device="cpu")
     with pytest.raises(ValueError, match="state-independent log_std"):
         gsde.learn(8, callback=LogStdSchedule(start=-1.0, end=-2.0))
+
+
+def test_policy_average_saves_the_moving_average_of_the_late_updates(tmp_path, monkeypatch):
+    """``agents.callbacks.PolicyAverage``: every update past ``start`` of the run is averaged in
+    (avg = decay * avg + (1 - decay) * param); the saved policy is the average; bad arguments fail."""
+    import torch
+
+    from agents.callbacks import PolicyAverage
+
+    for bad in (dict(start=1.0), dict(start=-0.1), dict(decay=1.0), dict(decay=-0.5)):
+        with pytest.raises(ValueError, match="PolicyAverage"):
+            PolicyAverage(**bad)
+    snaps = []
+    real = PolicyAverage._accumulate
+
+    def spy(self):
+        snaps.append((self.model.num_timesteps, {k: v.detach().clone() for k, v in self.model.policy.state_dict().items()}))
+        real(self)
+
+    monkeypatch.setattr(PolicyAverage, "_accumulate", spy)
+    entry = load_config("ppo", TRACK)
+    entry["callback"] = entry["callback"] + [{"agents.callbacks.PolicyAverage": {"start": 0.5, "decay": 0.9}}]
+    train("ppo", timesteps=512, seed=0, out=str(tmp_path), train_trials=["L-1_t1"], eval_trials=["L-1_t1"],
+          checkpoints=False, progress_bar=False, eval_freq=0, config_entry=entry,
+          overrides=dict(n_steps=16, batch_size=64, n_epochs=1))
+    # 8 envs x 16 steps: updates after 128, 256, 384 and 512 timesteps; past half the run: the last two
+    assert [n for n, _ in snaps] == [128, 256, 384, 512]
+    p3, p4 = snaps[2][1], snaps[3][1]
+    saved = LoadedPolicy(tmp_path).model.policy.state_dict()
+    key = "action_net.weight"
+    want = p3[key].clone().mul_(0.9).add_(p4[key], alpha=0.1)
+    assert torch.equal(saved[key], want)
+    assert not torch.equal(p3[key], p4[key])  # the updates moved it, so the average is not either one
+    assert json.loads((tmp_path / "train.json").read_text())["callbacks"] == [
+        {"agents.callbacks.PolicyAverage": {"start": 0.5, "decay": 0.9}}]
 
 
 def test_later_trials_of_shipped_individuals_are_synthesized_by_the_sets_own_generator():
