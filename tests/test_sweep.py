@@ -142,7 +142,7 @@ def test_sweep_file_errors_name_the_field(tmp_path):
         ({**ok, "plant": "L-9"}, r"plant: 'L-9' is neither a preset"),
         ({**ok, "seeds": [0, 0]}, r"seeds: repeated"),
         ({**ok, "max_failures": -1}, r"max_failures: an integer >= 0"),
-        ({**ok, "eval_trials": ["L-1_t9"]}, r"eval_trials: unknown trial"),
+        ({**ok, "eval_trials": ["L-9_t1"]}, r"eval_trials: unknown trial"),
         ({"variants": {"x": {"algo": "a2c"}}}, r"variants.x.algo: one of \['ppo', 'sac', 'tqc', 'crossq'\]"),
         ({"variants": {"x": {"algo": "ppo", "lr": 1}}}, r"variants.x: unknown key\(s\) \['lr'\]"),
         ({"variants": {"x": {"algo": "ppo", "overrides": {"learning_rat": 1e-3}}}},
