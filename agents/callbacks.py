@@ -22,6 +22,12 @@ from .train import set_initial_action
 __all__ = ["InitialAction", "LogStdSchedule", "PolicyAverage"]
 
 
+def _progress(model) -> float:
+    """The fraction of the run's timesteps done, in [0, 1]."""
+    total = max(int(getattr(model, "_total_timesteps", 0)), 1)
+    return min(max(model.num_timesteps / total, 0.0), 1.0)
+
+
 class InitialAction(BaseCallback):
     """Apply :func:`agents.train.set_initial_action` when training starts.
 
@@ -70,9 +76,7 @@ class LogStdSchedule(BaseCallback):
 
     def value(self) -> float:
         """The log std for the next rollout."""
-        total = max(int(getattr(self.model, "_total_timesteps", 0)), 1)
-        f = min(max(self.model.num_timesteps / total, 0.0), 1.0)
-        return self.start + (self.end - self.start) * f
+        return self.start + (self.end - self.start) * _progress(self.model)
 
     def _on_training_start(self) -> None:
         self._log_std().requires_grad_(False)
@@ -111,8 +115,7 @@ class PolicyAverage(BaseCallback):
     def _accumulate(self) -> None:
         import torch
 
-        total = max(int(getattr(self.model, "_total_timesteps", 0)), 1)
-        if self.model.num_timesteps <= self.start * total:
+        if _progress(self.model) <= self.start:
             return
         state = self.model.policy.state_dict()
         with torch.no_grad():

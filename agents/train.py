@@ -225,11 +225,6 @@ def _hyper(cfg: dict) -> tuple:
 INITIAL_ACTION = "agents.callbacks.InitialAction"
 
 
-def _initial_action_from_callbacks(entry) -> Optional[list]:
-    """The ``action`` of the InitialAction item of an RL-Zoo ``callback`` entry (or None)."""
-    return _config_callbacks(entry)[0]
-
-
 #: The other callbacks a config may name (RL-Zoo's ``{name: kwargs}``), run by agents.train as by RL Zoo.
 CONFIG_CALLBACKS = ("agents.callbacks.LogStdSchedule", "agents.callbacks.PolicyAverage")
 
