@@ -19,7 +19,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from .train import set_initial_action
 
-__all__ = ["InitialAction", "LogStdSchedule", "PolicyAverage"]
+__all__ = ["InitialAction", "LogStdSchedule", "PolicyAverage", "SaveBestPolicy"]
 
 
 def _progress(model) -> float:
@@ -137,4 +137,34 @@ class PolicyAverage(BaseCallback):
             self.model.policy.load_state_dict(self._avg)
 
     def _on_step(self) -> bool:
+        return True
+
+
+class SaveBestPolicy(BaseCallback):
+    """An ``EvalCallback``'s ``callback_on_new_best``: save the new best policy as a folder that
+    :class:`agents.train.LoadedPolicy` (and so ``agents.evaluate``) loads like a run's own.
+
+    SB3's ``best_model_save_path`` writes ``best_model.zip`` alone, but a policy trained under
+    ``VecNormalize`` acts on observations normalized by the statistics of its own time, which
+    keep moving after it was saved. This writes ``folder/model.zip`` with the training
+    ``VecNormalize`` statistics of the same moment (``folder/vecnormalize.pkl``, when the env
+    normalizes), and keeps the step count and evaluation return of each new best in
+    :attr:`history` (``agents.train`` writes ``folder/train.json`` from it at the end).
+    """
+
+    def __init__(self, folder, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        import pathlib
+
+        self.folder = pathlib.Path(folder)
+        #: ``(timesteps, mean evaluation return)`` of every new best, in order.
+        self.history: list = []
+
+    def _on_step(self) -> bool:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.model.save(self.folder / "model.zip")
+        norm = self.model.get_vec_normalize_env()
+        if norm is not None:
+            norm.save(str(self.folder / "vecnormalize.pkl"))
+        self.history.append((int(self.model.num_timesteps), float(self.parent.best_mean_reward)))
         return True

@@ -1,7 +1,7 @@
 """Learned controllers vs the paper's open-loop EMG control on held-out trials.
 
     python -m agents.compare [--quick] [--out DIR] [--seeds N | --seed-list 3,4] [--load DIR|pretrained] [--jobs J]
-        [--ppo-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE] [--controllers a,b]
+        [--ppo-steps N] [--ppo-trial-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE] [--controllers a,b]
         [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
 
 Task: ``frogtongue/TongueTrack-v1`` (:data:`agents.train.TRACK`, the plant with a mouth) on the
@@ -16,7 +16,9 @@ held-out trial on the env's own reward, in Rust: :mod:`frogtongue.trajopt`, seed
 residual profiles added to the open-loop fit's inputs of the same trial and seed, so it never
 scores below the ``openloop`` row's replay),
 ``ppo`` and ``sac`` (trained on the training trials, one policy per seed, final policy evaluated
-deterministically); on request ``tqc`` and ``crossq`` (sb3-contrib). Split of the shipped set:
+deterministically), ``ppo_trial`` (PPO trained on the held-out trial itself, one policy per trial
+and seed, the best of its deterministic evaluations on that trial kept: the footing of ``openloop``
+and ``trajopt``, :data:`PER_TRIAL`); on request ``tqc`` and ``crossq`` (sb3-contrib). Split of the shipped set:
 train on trials 1-2 of each individual (L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1, L-3_t2), evaluate
 on the held-out trial 3 of each (L-1_t3, L-2_t3, L-3_t3).
 
@@ -33,7 +35,7 @@ Writes into DIR: ``results.csv``, ``prey_results.csv``, ``excitations.csv``, ``r
 ``table.md``, ``paths.png``, ``excitations.png``, ``excitation_timing.png``,
 ``performance_profile.png``, ``strike_openloop.gif``, ``strike_ppo.gif``, ``command.txt`` (the
 exact command and package versions) and ``policies/{ppo,sac}_s{seed}/``,
-``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained)
+``policies/ppo_trial_{trial}_s{seed}/`` (the kept policy in its ``best/``), ``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained)
 and ``fits/`` (the open-loop fits per trial and seed as JSON, reused by later runs given the same
 ``--fit-cache``; a residual PPO config, :mod:`agents.residual`, trains on its training trials' fits and
 acts on the held-out trial's, the ``openloop`` row's).
@@ -56,9 +58,15 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from frogtongue.fit import DEFAULT_GENERATIONS, DEFAULT_POLISH_EVALUATIONS, DEFAULT_POPULATION, DEFAULT_RESTARTS
 
-from .train import EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials_by_id
+from .train import BEST_DIR, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials_by_id
 
-CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "sac")
+CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac")
+#: PPO trained on each held-out trial itself: the ``ppo`` entry of agents/configs/ppo.yml with its
+#: own budget (``ppo_trial_steps``), one policy per trial and seed, and the one kept is the best of
+#: the deterministic evaluations on that trial every ``ppo_trial_eval_freq`` env steps
+#: (agents.train.BEST_DIR). The footing of the ``openloop`` and ``trajopt`` rows, which are inverse
+#: solutions on the held-out trial too; ``ppo`` never sees it (docs/policies.md).
+PER_TRIAL = ("ppo_trial",)
 #: The rows of the PreyCapture-v0 block (fresh prey per episode; no reference trial, so no open-loop fit).
 #: SAC is not among the defaults (it does not learn TongueTrack at the main job's budget, docs/policies.md,
 #: and the block would double the main job's training time); ``--prey-controllers random,zero,ppo,sac``.
@@ -84,14 +92,14 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     # The open-loop fit: `frogtongue fit`'s own defaults (frogtongue.fit.DEFAULT_*).
-    "default": {"ppo_steps": 300_000, "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
+    "default": {"ppo_steps": 300_000, "ppo_trial_steps": 600_000, "ppo_trial_eval_freq": 10_000, "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
                 "fit_generations": DEFAULT_GENERATIONS, "fit_restarts": DEFAULT_RESTARTS,
                 "fit_polish": DEFAULT_POLISH_EVALUATIONS, "trajopt_knots": 8, "trajopt_population": 16,
                 "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,
                 "trajopt_init_spread": 1.0, "gif_frames": 60,
                 "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,
                 "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000},
-    "quick": {"ppo_steps": 4_000, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
+    "quick": {"ppo_steps": 4_000, "ppo_trial_steps": 2_000, "ppo_trial_eval_freq": 500, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
               "fit_polish": 0, "trajopt_knots": 2, "trajopt_population": 4, "trajopt_generations": 1,
               "trajopt_restarts": 1, "trajopt_residual": 0.05, "trajopt_init_spread": 1.0, "gif_frames": 8,
               "prey_ppo_steps": 2_000, "prey_sac_steps": 800, "prey_episodes": 2, "prey_seeds": 2, "tqc_steps": 800,
@@ -101,7 +109,8 @@ BUDGETS = {
 IQM_KEYS = ("norm_return", "rmse_tongue_mm")
 IQM_LABELS = {"norm_return": "IQM norm. return", "rmse_tongue_mm": "IQM tongue RMSE mm"}
 IQM_FMTS = {"norm_return": "{:.3f}", "rmse_tongue_mm": "{:.2f}"}
-COLORS = {"random": "0.6", "zero": "C7", "openloop": "C1", "trajopt": "C4", "ppo": "C0", "sac": "C2"}
+COLORS = {"random": "0.6", "zero": "C7", "openloop": "C1", "trajopt": "C4", "ppo": "C0", "ppo_trial": "C9",
+          "sac": "C2"}
 QUICK_OVERRIDES = {"ppo": {"n_steps": 250, "batch_size": 250, "n_epochs": 2},
                    "sac": {"learning_starts": 400, "batch_size": 64}, "tqc": {"learning_starts": 400, "batch_size": 64},
                    "crossq": {"learning_starts": 400, "batch_size": 64}}
@@ -446,10 +455,10 @@ def _result_from_rollout(ro: dict, plant):
 
 
 def _train_job(job: dict) -> tuple:
-    """One (algo, seed) training run; module level so a worker process can run it."""
+    """One training run (its policy folder's name, e.g. ``ppo_s0``); module level so a worker process can run it."""
     t0 = time.perf_counter()
     train(**job)
-    return job["algo"], job["seed"], time.perf_counter() - t0
+    return pathlib.Path(job["out"]).name, job["seed"], time.perf_counter() - t0
 
 
 def train_all(jobs: list, n_jobs: int, log) -> None:
@@ -460,8 +469,8 @@ def train_all(jobs: list, n_jobs: int, log) -> None:
     """
     if n_jobs <= 1 or len(jobs) <= 1:
         for job in jobs:
-            algo, seed, dt = _train_job(job)
-            log(f"trained {algo} seed {seed}: {job['timesteps']} steps in {dt:.1f} s")
+            name, _seed, dt = _train_job(job)
+            log(f"trained {name}: {job['timesteps']} steps in {dt:.1f} s")
         return
     import concurrent.futures as cf
     import multiprocessing as mp
@@ -470,8 +479,8 @@ def train_all(jobs: list, n_jobs: int, log) -> None:
     with cf.ProcessPoolExecutor(max_workers=n_jobs, mp_context=ctx) as pool:
         futures = [pool.submit(_train_job, dict(job, num_threads=1)) for job in jobs]
         for f in cf.as_completed(futures):
-            algo, seed, dt = f.result()
-            log(f"trained {algo} seed {seed} in {dt:.1f} s (worker)")
+            name, _seed, dt = f.result()
+            log(f"trained {name} in {dt:.1f} s (worker)")
 
 
 def default_jobs() -> int:
@@ -516,6 +525,18 @@ def _seed_list_arg(text: str) -> list:
 def policy_folder(root, algo: str, seed: int, task: str = "track") -> pathlib.Path:
     """Where a run keeps one policy: ``ROOT/{algo}_s{seed}`` (TongueTrack), ``ROOT/prey_{algo}_s{seed}`` (PreyCapture)."""
     return pathlib.Path(root) / (f"{algo}_s{seed}" if task == "track" else f"prey_{algo}_s{seed}")
+
+
+def trial_policy_folder(root, trial_id: str, seed: int) -> pathlib.Path:
+    """Where a run keeps a ``ppo_trial`` policy: ``ROOT/ppo_trial_{trial}_s{seed}``."""
+    return pathlib.Path(root) / f"ppo_trial_{trial_id}_s{seed}"
+
+
+def load_trial_policy(folder) -> LoadedPolicy:
+    """A ``ppo_trial`` policy: the best of its evaluations (``FOLDER/best``, agents.train.BEST_DIR) of a
+    training run, or the folder itself when it holds that policy alone (an export, agents/pretrained)."""
+    folder = pathlib.Path(folder)
+    return LoadedPolicy(folder / BEST_DIR if (folder / BEST_DIR).is_dir() else folder, "ppo")
 
 
 def _load_root(load: str) -> pathlib.Path:
@@ -564,11 +585,20 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                                                                                         ("prey", prey_learned,
                                                                                          prey_seed_list))
                  for a in algos for s in some}
+    per_trial = [c for c in PER_TRIAL if c in controllers]
+    trial_folder_of = {(tid, s): trial_policy_folder(root, tid, s) for tid in (eval_trials if per_trial else ())
+                       for s in seed_list}
     fit_kw = {"population": b["fit_population"], "generations": b["fit_generations"], "restarts": b["fit_restarts"],
               "polish_evaluations": b["fit_polish"]}
     if fit_cache is None:
         fit_cache = str(outp / "fits")
     if not load:
+        for (tid, s), folder in trial_folder_of.items():
+            train_jobs.append(dict(algo="ppo", env_id=TRACK, timesteps=b["ppo_trial_steps"], seed=s, out=str(folder),
+                                   train_trials=[tid], eval_trials=[tid], eval_freq=b["ppo_trial_eval_freq"],
+                                   overrides=QUICK_OVERRIDES["ppo"] if quick else None, checkpoints=False,
+                                   progress_bar=False, config=(configs or {}).get("ppo"), fit_cache=fit_cache,
+                                   residual_fit=fit_kw))
         for (task, algo, s), folder in folder_of.items():
             steps = b[f"{algo}_steps"] if task == "track" else b[f"prey_{algo}_steps"]
             train_jobs.append(dict(algo=algo, env_id=TRACK if task == "track" else PREY, timesteps=steps, seed=s,
@@ -579,6 +609,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
         train_all(train_jobs, default_jobs() if jobs is None else int(jobs), log)
     for (task, algo, s), folder in folder_of.items():
         policies[(algo, s) if task == "track" else ("prey", algo, s)] = LoadedPolicy(folder, algo)
+    for (tid, s), folder in trial_folder_of.items():
+        policies[("ppo_trial", tid, s)] = load_trial_policy(folder)
     rows, rollouts, fits, all_rollouts, trajopt_runs = [], {}, {}, {}, []
 
     def fitted(tr, s):
@@ -604,7 +636,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                     log(f"trajopt {tr.id} seed {s}: open-loop fit {res.base_return:.2f} -> {res.episode_return:.2f} "
                         f"({res.evaluations} rollouts, {res.elapsed_s:.1f} s wall, {pol.cpu_s:.1f} s CPU)")
                 else:
-                    pol = policies[(c, s)]
+                    pol = policies[("ppo_trial", tr.id, s) if c in PER_TRIAL else (c, s)]
                     if pol.residual:  # a residual policy acts on this trial's open-loop fit (the openloop row's)
                         pol = pol.on_base(OpenLoopEMGPolicy(fitted(tr, s), tr).actions)
                 raw = c == "openloop" or getattr(pol, "action_mode", "normalized") == "raw"
@@ -643,7 +675,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                 "seeds": len(seed_list) if seed_list == list(range(len(seed_list))) else seed_list,
                 "training_jobs": (default_jobs() if jobs is None else int(jobs)) if train_jobs else 0,
                 "configs": {a: str((configs or {}).get(a) or f"agents/configs/{a}.yml")
-                            for a in dict.fromkeys(learned + prey_learned)},
+                            for a in dict.fromkeys(learned + prey_learned + (["ppo"] if per_trial else []))},
                 "env": TRACK, "prey_env": PREY, "prey_controllers": list(prey_controllers),
                 "train_trials": list(train_trials), "eval_trials": list(eval_trials), "controllers": list(controllers),
                 "success": f"tongue-tip RMSE < {SUCCESS_TONGUE_RMSE_M * 1e3:.0f} mm",
@@ -660,7 +692,12 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
               f"{b['fit_restarts']} restarts × pop {b['fit_population']} × {b['fit_generations']} generations + "
               f"{b['fit_polish']} polish rollouts; trajopt: the open-loop fit + residual of {b['trajopt_knots']} "
               f"free knots (±{b['trajopt_residual']:g} of the action range), {b['trajopt_restarts']} "
-              f"restarts × pop {b['trajopt_population']} × {b['trajopt_generations']}; mean ± 95 % CI")
+              f"restarts × pop {b['trajopt_population']} × {b['trajopt_generations']}"
+              + (f"; ppo_trial: PPO {b['ppo_trial_steps']} env steps on each held-out trial itself, the best of "
+                 f"evaluations there every {b['ppo_trial_eval_freq']}" if per_trial and not load else
+                 "; ppo_trial: PPO trained on each held-out trial itself, the best of its evaluations there"
+                 if per_trial else "")
+              + "; mean ± 95 % CI")
     iqm_table = stats.format_iqm_table(iqm, IQM_LABELS, IQM_FMTS)
     exc_table = excitations.format_table(exc_summary)
     notes = (f"IQM over seeds × held-out trials [95 % stratified-bootstrap CI] (rliable, {stats.REPS} resamples):\n\n"
@@ -716,6 +753,8 @@ def main(argv=None) -> int:
                    help="a folder with {ppo,sac}_s{seed}/ and prey_{ppo,sac}_s{seed}/ policies (e.g. RUN/policies), "
                         "or 'pretrained' (the small policies shipped in agents/pretrained)")
     p.add_argument("--ppo-steps", type=int, default=None)
+    p.add_argument("--ppo-trial-steps", type=int, default=None,
+                   help="env steps of each ppo_trial policy (PPO on one held-out trial; default 600000)")
     p.add_argument("--sac-steps", type=int, default=None)
     p.add_argument("--prey-ppo-steps", type=int, default=None)
     p.add_argument("--prey-sac-steps", type=int, default=None)
@@ -737,7 +776,8 @@ def main(argv=None) -> int:
     p.add_argument("--jobs", type=int, default=None,
                    help="training processes at once (default: the usable cores); results do not depend on it")
     a = p.parse_args(argv)
-    budget = {k: v for k, v in (("ppo_steps", a.ppo_steps), ("sac_steps", a.sac_steps),
+    budget = {k: v for k, v in (("ppo_steps", a.ppo_steps), ("ppo_trial_steps", a.ppo_trial_steps),
+                                ("sac_steps", a.sac_steps),
                                 ("prey_ppo_steps", a.prey_ppo_steps), ("prey_sac_steps", a.prey_sac_steps),
                                 ("prey_episodes", a.prey_episodes)) if v is not None}
     ctrl = tuple(c for c in a.controllers.split(",") if c)

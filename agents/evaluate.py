@@ -10,7 +10,8 @@ observation's reference lookaheads (``lookahead_s``) and the plant (``plant``, s
 plant axis) are kept, as in :mod:`agents.compare`. A
 residual policy (:mod:`agents.residual`) acts on the open-loop fit of each trial saved beside it
 (``residual_bases.npz``: its training and eval trials), so only those trials can be scored.
-TongueTrack: each episode tracks one of ``--trials`` (default: the held-out trials, cycled);
+TongueTrack: each episode tracks one of ``--trials``, cycled (default: the policy's own eval trials
+in its ``train.json`` -- the held-out trials, or a ``ppo_trial`` policy's trial -- else the held-out ones);
 PreyStrike and PreyCapture: each episode draws a fresh prey (reset seed ``S + episode``). Prints
 mean ± 95 % CI (Student t over episodes) of the return, the success rate (PreyStrike: contact;
 PreyCapture: the prey inside the closed mouth; TongueTrack: tongue-tip RMSE below 2 mm at the
@@ -62,7 +63,7 @@ def evaluate(folder, episodes: int = 30, seed: int = 0, trials: Optional[Sequenc
     policy = LoadedPolicy(folder, meta.get("algo"))
     rows = []
     if is_tracking(env_id):
-        tr_list = trials_by_id(list(trials or EVAL_TRIALS), env_id)
+        tr_list = trials_by_id(list(trials or meta.get("eval_trials") or EVAL_TRIALS), env_id)
         # A residual policy acts on each trial's open-loop fit, saved beside it (no refit).
         bases = policy.saved_bases() if policy.residual else {}
         missing = [t.id for t in tr_list if policy.residual and t.id not in bases]
@@ -110,7 +111,9 @@ def main(argv=None) -> int:
                    help="a small policy shipped in agents/pretrained instead of DIR ('list': their names)")
     p.add_argument("--episodes", type=int, default=30)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--trials", default=",".join(EVAL_TRIALS), help="TongueTrack: trials to cycle through")
+    p.add_argument("--trials", default=None,
+                   help="TongueTrack: trials to cycle through (default: the policy's eval trials in its train.json, "
+                        f"else {','.join(EVAL_TRIALS)})")
     p.add_argument("--json", default=None, help="also write every episode and the summary here")
     a = p.parse_args(argv)
     if a.episodes < 1:
@@ -127,7 +130,7 @@ def main(argv=None) -> int:
             p.error(f"--pretrained: {exc.args[0]}")
     else:
         folder = pathlib.Path(a.folder)
-    res = evaluate(folder, a.episodes, a.seed, [t for t in a.trials.split(",") if t])
+    res = evaluate(folder, a.episodes, a.seed, [t for t in (a.trials or "").split(",") if t] or None)
     s = res["summary"]
 
     def cell(d, fmt):

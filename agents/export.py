@@ -2,15 +2,17 @@
 
     python -m agents.export RUN/policies [--out agents/pretrained] [--results RUN]
 
-Every ``{algo}_s{seed}`` and ``prey_{algo}_s{seed}`` folder of ``RUN/policies`` (an
-``agents.compare`` run) becomes ``OUT/<same name>/`` with the acting network alone
+Every ``{algo}_s{seed}``, ``prey_{algo}_s{seed}`` and ``ppo_trial_{trial}_s{seed}`` folder of
+``RUN/policies`` (an ``agents.compare`` run; of a ``ppo_trial`` run, the kept policy in its ``best/``)
+becomes ``OUT/<same name>/`` with the acting network alone
 (``policy.pt``: no optimizer state, no critic, no replay buffer), the observation statistics
 (``obs_norm.npz``) and ``train.json`` (:func:`agents.train.export_small`). They act as the
 full policies do, bit for bit, so ``python -m agents.compare --load pretrained`` rebuilds the
 run's learned rows and ``python -m agents.evaluate --pretrained NAME`` scores one, with no training.
 With ``--results RUN``, ``OUT/expected.json`` records the run's return of each seed-0 policy on
-the episode ``agents.evaluate --pretrained NAME --episodes 1`` plays (TongueTrack: the first
-held-out trial, reset seed 0; PreyCapture: prey 0 of seed 0), which tests/test_agents.py checks.
+the episode ``agents.evaluate --pretrained NAME --episodes 1`` plays (TongueTrack: the first of
+the policy's eval trials, reset seed 0 -- the first held-out trial, or a ``ppo_trial`` policy's own;
+PreyCapture: prey 0 of seed 0), which tests/test_agents.py checks.
 """
 
 from __future__ import annotations
@@ -22,17 +24,21 @@ import pathlib
 import re
 import sys
 
-from .train import export_small
+from .train import BEST_DIR, export_small
 
 NAME = re.compile(r"^(prey_)?(ppo|sac|tqc|crossq)_s\d+$")
+#: A ``ppo_trial`` policy (PPO trained on one held-out trial, agents.compare.PER_TRIAL): its run keeps the
+#: policy that is evaluated in ``best/``, and that is what is exported.
+TRIAL_NAME = re.compile(r"^ppo_trial_(?P<trial>.+)_s(?P<seed>\d+)$")
 
 
 def export_all(src, out) -> dict:
     """{name: {file: bytes}} for every policy folder of ``src`` exported to ``out``."""
     src, out = pathlib.Path(src), pathlib.Path(out)
     sizes = {}
-    for folder in sorted(p for p in src.iterdir() if p.is_dir() and NAME.match(p.name)):
-        sizes[folder.name] = export_small(folder, out / folder.name)
+    for folder in sorted(p for p in src.iterdir() if p.is_dir() and (NAME.match(p.name) or TRIAL_NAME.match(p.name))):
+        from_ = folder / BEST_DIR if TRIAL_NAME.match(folder.name) and (folder / BEST_DIR).is_dir() else folder
+        sizes[folder.name] = export_small(from_, out / folder.name)
     if not sizes:
         raise FileNotFoundError(f"no {{algo}}_s{{seed}} policy folders in {src}")
     return sizes
@@ -50,6 +56,9 @@ def expected_returns(run, names) -> dict:
                 name = ("prey_" if fname.startswith("prey") else "") + f"{r['controller']}_s{r['seed']}"
                 if name in names and r["seed"] == "0" and r["trial"] == trial:
                     out[name] = float(r["return"])
+                own = f"{r['controller']}_{r['trial']}_s{r['seed']}"  # a ppo_trial policy on its own trial
+                if own in names and r["seed"] == "0" and TRIAL_NAME.match(own):
+                    out[own] = float(r["return"])
     return out
 
 

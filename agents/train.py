@@ -15,8 +15,10 @@ the tongue flip: exploring from there PPO never finds the strike (docs/policies.
 The env is the native SB3 VecEnv (:class:`frogtongue.sb3.FrogtongueSB3VecEnv`) under VecMonitor
 and VecNormalize; the VecNormalize statistics are saved beside the policy (``vecnormalize.pkl``
 next to ``model.zip``). Checkpoints go to ``DIR/checkpoints``, an EvalCallback on the held-out
-trials (TongueTrack) or fresh prey (PreyStrike) writes ``DIR/best_model.zip`` and
-``DIR/evaluations.npz``; logs are CSV (``DIR/progress.csv``) plus TensorBoard when tensorboard
+trials (TongueTrack) or fresh prey (PreyStrike; every ``--eval-freq`` env steps, by default a
+quarter of the run) writes ``DIR/best_model.zip`` and ``DIR/evaluations.npz``, and the best policy
+with the VecNormalize statistics of its own moment as ``DIR/best/`` (a folder that
+:class:`LoadedPolicy` and ``agents.evaluate`` load; :class:`agents.callbacks.SaveBestPolicy`); logs are CSV (``DIR/progress.csv``) plus TensorBoard when tensorboard
 is installed; a progress bar is shown when tqdm and rich are installed. CPU only.
 """
 
@@ -28,6 +30,7 @@ import importlib.util
 import json
 import os
 import pathlib
+import shutil
 from typing import Optional, Sequence
 
 import numpy as np
@@ -376,9 +379,12 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         eval_env = make_venv(env_id, 1, seed + 10_000, eval_trials, normalize, training=False, extra_kwargs=extra,
                              num_threads=1, residual=res_eval)
         n_eval = len(eval_trials) if eval_trials else 5
+        from .callbacks import SaveBestPolicy
+
+        save_best = SaveBestPolicy(out_dir / BEST_DIR)
         callbacks.append(EvalCallback(eval_env, n_eval_episodes=n_eval, best_model_save_path=str(out_dir),
                                       log_path=str(out_dir), eval_freq=max((eval_freq or timesteps // 4) // n_envs, 1),
-                                      deterministic=True, verbose=0))
+                                      deterministic=True, verbose=0, callback_on_new_best=save_best))
     if progress_bar is None:
         progress_bar = bool(importlib.util.find_spec("tqdm") and importlib.util.find_spec("rich"))
     if callbacks and normalize and eval_freq != 0:
@@ -403,12 +409,26 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
             "residual_fit_seed": seed if spec is not None else None,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}
     (out_dir / "train.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
+    if eval_freq != 0 and save_best.history:
+        steps, ret = save_best.history[-1]
+        best = dict(info, model=str(out_dir / BEST_DIR / "model.zip"),
+                    vecnormalize=str(out_dir / BEST_DIR / "vecnormalize.pkl") if normalize else None,
+                    best={"timesteps": steps, "eval_return": ret, "eval_trials": info["eval_trials"],
+                          "history": [list(h) for h in save_best.history]})
+        (out_dir / BEST_DIR / "train.json").write_text(json.dumps(best, indent=2) + "\n", encoding="utf-8")
+        if spec is not None:  # a residual policy acts on its bases: they go with it
+            shutil.copy(out_dir / BASES_FILE, out_dir / BEST_DIR / BASES_FILE)
     model.logger.close()
     venv.close()
     if eval_freq != 0:
         eval_env.close()
     return info
 
+
+#: Where :func:`train` keeps the best policy of its evaluations (``DIR/best``: ``model.zip``, its
+#: ``vecnormalize.pkl`` of the same moment and ``train.json`` with a ``best`` record), a folder
+#: :class:`LoadedPolicy` and ``agents.evaluate`` load like the run's own.
+BEST_DIR = "best"
 
 #: The files of a small exported policy (:func:`export_small`): the acting network alone and the
 #: observation statistics, no optimizer state, critic or replay buffer.
@@ -530,13 +550,17 @@ def main(argv=None) -> int:
     p.add_argument("--config", default=None, help="an RL-Zoo YAML file (default agents/configs/{algo}.yml)")
     p.add_argument("--train-trials", default=",".join(TRAIN_TRIALS))
     p.add_argument("--eval-trials", default=",".join(EVAL_TRIALS))
+    p.add_argument("--eval-freq", type=int, default=None,
+                   help="env steps between evaluations on the eval trials (default: a quarter of the run; 0: none)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
+    if a.eval_freq is not None and a.eval_freq < 0:
+        p.error(f"--eval-freq: must be >= 0, got {a.eval_freq}")
     out = a.out or os.path.join("out", "train", f"{a.algo}_{a.env.split('/')[-1]}_s{a.seed}")
     info = train(a.algo, a.env, timesteps=a.timesteps, seed=a.seed, out=out, config=a.config, n_envs=a.n_envs,
                  train_trials=[t for t in a.train_trials.split(",") if t],
                  eval_trials=[t for t in a.eval_trials.split(",") if t],
-                 progress_bar=False if a.no_progress else None, verbose=0)
+                 eval_freq=a.eval_freq, progress_bar=False if a.no_progress else None, verbose=0)
     print(json.dumps(info, indent=2))
     return 0
 

@@ -385,6 +385,38 @@ def test_checkpoint_selection_scores_every_checkpoint_and_picks_by_training_retu
     assert float(rows[-1][3]) == pytest.approx(want, abs=0.05)
 
 
+def test_best_policy_is_saved_with_the_normalization_of_its_own_moment_and_replays_its_eval_return(tmp_path):
+    """DIR/best (agents.train.BEST_DIR): each new best of the evaluations saved with the training
+    VecNormalize statistics of that moment, so the loaded folder acts as the evaluated policy did
+    (its return replays the EvalCallback's, which sums float32 rewards), not as the final
+    statistics would make it act; ``train.json`` there records every new best."""
+    from agents.train import BEST_DIR
+
+    out = tmp_path / "run"
+    train("ppo", timesteps=1024, seed=0, out=str(out), train_trials=["L-1_t3"], eval_trials=["L-1_t3"],
+          eval_freq=256, checkpoints=False, progress_bar=False, n_envs=2,
+          overrides=dict(n_steps=64, batch_size=64, n_epochs=2))
+    best = out / BEST_DIR
+    meta = json.loads((best / "train.json").read_text())
+    record = meta["best"]
+    ev = np.load(out / "evaluations.npz")
+    returns = ev["results"].ravel()
+    assert record["eval_return"] == pytest.approx(float(np.max(returns)), abs=1e-4)
+    assert record["timesteps"] == int(ev["timesteps"][int(np.argmax(returns))])
+    # every entry of the history is a strict improvement, in step order
+    hist = record["history"]
+    assert [h[0] for h in hist] == sorted(h[0] for h in hist) and all(b[1] > a[1] for a, b in zip(hist, hist[1:]))
+    assert meta["model"].endswith(f"{BEST_DIR}/model.zip") and meta["env_kwargs"] == json.loads(
+        (out / "train.json").read_text())["env_kwargs"]
+    (trial,) = trials_by_id(["L-1_t3"])
+    replay = rollout(LoadedPolicy(best), trial, seed=0)["return"]
+    assert replay == pytest.approx(record["eval_return"], rel=1e-5, abs=1e-3)
+    if record["timesteps"] != 1024:  # a best before the end: the final statistics would act otherwise
+        import pickle
+        with open(best / "vecnormalize.pkl", "rb") as fh, open(out / "vecnormalize.pkl", "rb") as gh:
+            assert not np.array_equal(pickle.load(fh).obs_rms.mean, pickle.load(gh).obs_rms.mean)
+
+
 def episode_rewards(pol, env, obs):
     """Rewards of one episode of ``pol`` in ``env`` (from ``obs``)."""
     done = False
@@ -424,11 +456,19 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     need = {"controller", "trial", "seed", "return", "r2_gape", "r2_jaw_x", "r2_jaw_y", "r2_tongue_x", "r2_tongue_y",
             "effort"}
     assert need <= set(rows[0])
-    assert len(rows) == 6 * 3 * 2
-    assert {r["controller"] for r in rows} == {"random", "zero", "openloop", "trajopt", "ppo", "sac"}
+    assert len(rows) == 7 * 3 * 2
+    assert {r["controller"] for r in rows} == {"random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac"}
     assert {r["trial"] for r in rows} == {"L-1_t3", "L-2_t3", "L-3_t3"}
     data = json.loads((out / "results.json").read_text())
-    assert set(data["summary"]) == {"random", "zero", "openloop", "trajopt", "ppo", "sac"}
+    assert set(data["summary"]) == {"random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac"}
+    # ppo_trial: one PPO policy per held-out trial and seed, trained and evaluated on that trial alone; the
+    # row is the best of its evaluations there (its best/ folder), so it replays that evaluation's return
+    for r in (r for r in rows if r["controller"] == "ppo_trial"):
+        folder = out / "policies" / f"ppo_trial_{r['trial']}_s{r['seed']}"
+        meta = json.loads((folder / "best" / "train.json").read_text())
+        assert meta["train_trials"] == meta["eval_trials"] == [r["trial"]] and meta["seed"] == int(r["seed"])
+        assert float(r["return"]) == pytest.approx(meta["best"]["eval_return"], rel=1e-5, abs=1e-3)
+    assert "ppo_trial: PPO 2000 env steps on each held-out trial itself" in (out / "table.md").read_text()
     assert "python -m agents.compare --quick" in (out / "command.txt").read_text()
     # trajopt is the open-loop fit plus a residual: it never returns less than the openloop row's replay
     ret = {(r["controller"], r["trial"], r["seed"]): r["return"] for r in data["rows"]}
@@ -452,14 +492,14 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     assert len({(r["prey_x_m"], r["prey_y_m"]) for r in prey if r["seed"] == "0"}) == 2
     assert set(data["prey"]["summary"]) == {"random", "zero", "ppo"}
     # the learned-excitation timings: a row per learned controller x muscle x trial x seed
-    assert len(data["excitations"]["rows"]) == 4 * 2 * 3 * 2  # openloop, trajopt, ppo, sac
+    assert len(data["excitations"]["rows"]) == 5 * 2 * 3 * 2  # openloop, trajopt, ppo, ppo_trial, sac
     # reloading the saved policies gives the same learned rows
     out2 = tmp_path / "reload"
     assert main(["--quick", "--seeds", "2", "--out", str(out2), "--load", str(out / "policies"),
-                 "--controllers", "ppo,sac"]) == 0
+                 "--controllers", "ppo,ppo_trial,sac"]) == 0
     with open(out2 / "results.csv", newline="") as fh:
         again = list(csv.DictReader(fh))
-    first = [r for r in rows if r["controller"] in ("ppo", "sac")]
+    first = [r for r in rows if r["controller"] in ("ppo", "ppo_trial", "sac")]
     key = lambda r: (r["controller"], r["trial"], r["seed"])  # noqa: E731
     assert sorted(map(key, again)) == sorted(map(key, first))
     assert {key(r): r["return"] for r in again} == {key(r): r["return"] for r in first}
@@ -470,11 +510,12 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     from agents.export import export_all
 
     sizes = export_all(out / "policies", tmp_path / "small")
-    assert set(sizes) == {f"{a}_s{s}" for a in ("ppo", "sac", "prey_ppo") for s in (0, 1)}
+    assert set(sizes) == {f"{a}_s{s}" for a in ("ppo", "sac", "prey_ppo") for s in (0, 1)} | {
+        f"ppo_trial_{t}_s{s}" for t in ("L-1_t3", "L-2_t3", "L-3_t3") for s in (0, 1)}
     assert all(sum(files.values()) < 100_000 for files in sizes.values()), sizes
     out4 = tmp_path / "small_run"
     assert main(["--quick", "--seeds", "2", "--out", str(out4), "--load", str(tmp_path / "small"),
-                 "--controllers", "ppo,sac"]) == 0
+                 "--controllers", "ppo,ppo_trial,sac"]) == 0
     with open(out4 / "results.csv", newline="") as fh:
         assert {key(r): r["return"] for r in csv.DictReader(fh)} == {key(r): r["return"] for r in first}
     with open(out4 / "prey_results.csv", newline="") as fh:
@@ -529,15 +570,19 @@ def test_pretrained_policies_are_small_and_evaluate_without_training(tmp_path, c
     from agents.evaluate import main, pretrained_names
 
     names = pretrained_names()
-    assert set(names) == {f"{a}_s{s}" for a in ("ppo", "sac") for s in range(5)} | {f"prey_ppo_s{s}" for s in range(3)}
+    assert set(names) == {f"{a}_s{s}" for a in ("ppo", "sac") for s in range(5)} | {f"prey_ppo_s{s}" for s in range(3)} \
+        | {f"ppo_trial_{t}_s{s}" for t in ("L-1_t3", "L-2_t3", "L-3_t3") for s in range(5)}
     for n in names:
         files = {p.name: p.stat().st_size for p in (PRETRAINED_DIR / n).iterdir()}
         assert set(files) == {"policy.pt", "obs_norm.npz", "train.json"}, (n, files)  # no optimizer, buffer, critic
         assert sum(files.values()) < 100_000, (n, files)
     expected = json.loads((PRETRAINED_DIR / "expected.json").read_text())
-    for n in ("ppo_s0", "prey_ppo_s0"):
+    for n in ("ppo_s0", "prey_ppo_s0", "ppo_trial_L-2_t3_s0"):
         assert main(["--pretrained", n, "--episodes", "1", "--json", str(tmp_path / f"{n}.json")]) == 0
-        got = json.loads((tmp_path / f"{n}.json").read_text())["rows"][0]["return"]
+        row = json.loads((tmp_path / f"{n}.json").read_text())["rows"][0]
+        got = row["return"]
+        if n.startswith("ppo_trial"):  # played on its own trial (its train.json's eval trials), not the first held-out one
+            assert row["trial"] == "L-2_t3"
         # the main job's own number for this policy and episode (torch's CPU kernels may move the last digits)
         assert got == pytest.approx(expected[n], rel=1e-3), (n, got, expected[n])
     assert "| return | success | length |" in capsys.readouterr().out
