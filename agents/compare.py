@@ -1,8 +1,8 @@
 """Learned controllers vs the paper's open-loop EMG control on held-out trials.
 
     python -m agents.compare [--quick] [--out DIR] [--seeds N | --seed-list 3,4] [--load DIR|pretrained] [--jobs J]
-        [--ppo-steps N] [--ppo-trial-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE] [--controllers a,b]
-        [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
+        [--ppo-steps N] [--ppo-trial-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE]
+        [--controllers a,b] [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
 
 Task: ``frogtongue/TongueTrack-v1`` (:data:`agents.train.TRACK`, the plant with a mouth) on the
 mouth plant's reference set, then a ``frogtongue/PreyCapture-v0`` block (:data:`agents.train.PREY`,
@@ -18,9 +18,9 @@ scores below the ``openloop`` row's replay),
 ``ppo`` and ``sac`` (trained on the training trials, one policy per seed, final policy evaluated
 deterministically), ``ppo_trial`` (PPO trained on the held-out trial itself, one policy per trial
 and seed, the best of its deterministic evaluations on that trial kept: the footing of ``openloop``
-and ``trajopt``, :data:`PER_TRIAL`); on request ``tqc`` and ``crossq`` (sb3-contrib). Split of the shipped set:
-train on trials 1-2 of each individual (L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1, L-3_t2), evaluate
-on the held-out trial 3 of each (L-1_t3, L-2_t3, L-3_t3).
+and ``trajopt``, :data:`PER_TRIAL`); on request ``tqc`` and ``crossq`` (sb3-contrib). Split of the
+shipped set: train on trials 1-2 of each individual (L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1,
+L-3_t2), evaluate on the held-out trial 3 of each (L-1_t3, L-2_t3, L-3_t3).
 
 Metrics per controller × trial × seed: episode return (default weights), r² and RMSE of the five
 series against the *observed* trial at its frame times (:mod:`frogtongue.metrics`), tongue-tip
@@ -35,7 +35,8 @@ Writes into DIR: ``results.csv``, ``prey_results.csv``, ``excitations.csv``, ``r
 ``table.md``, ``paths.png``, ``excitations.png``, ``excitation_timing.png``,
 ``performance_profile.png``, ``strike_openloop.gif``, ``strike_ppo.gif``, ``command.txt`` (the
 exact command and package versions) and ``policies/{ppo,sac}_s{seed}/``,
-``policies/ppo_trial_{trial}_s{seed}/`` (the kept policy in its ``best/``), ``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained)
+``policies/ppo_trial_{trial}_s{seed}/`` (the kept policy in its ``best/``),
+``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained)
 and ``fits/`` (the open-loop fits per trial and seed as JSON, reused by later runs given the same
 ``--fit-cache``; a residual PPO config, :mod:`agents.residual`, trains on its training trials' fits and
 acts on the held-out trial's, the ``openloop`` row's).
@@ -92,14 +93,16 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     # The open-loop fit: `frogtongue fit`'s own defaults (frogtongue.fit.DEFAULT_*).
-    "default": {"ppo_steps": 300_000, "ppo_trial_steps": 600_000, "ppo_trial_eval_freq": 10_000, "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
+    "default": {"ppo_steps": 300_000, "ppo_trial_steps": 600_000, "ppo_trial_eval_freq": 10_000,
+                "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
                 "fit_generations": DEFAULT_GENERATIONS, "fit_restarts": DEFAULT_RESTARTS,
                 "fit_polish": DEFAULT_POLISH_EVALUATIONS, "trajopt_knots": 8, "trajopt_population": 16,
                 "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,
                 "trajopt_init_spread": 1.0, "gif_frames": 60,
                 "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,
                 "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000},
-    "quick": {"ppo_steps": 4_000, "ppo_trial_steps": 2_000, "ppo_trial_eval_freq": 500, "sac_steps": 800, "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
+    "quick": {"ppo_steps": 4_000, "ppo_trial_steps": 2_000, "ppo_trial_eval_freq": 500, "sac_steps": 800,
+              "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
               "fit_polish": 0, "trajopt_knots": 2, "trajopt_population": 4, "trajopt_generations": 1,
               "trajopt_restarts": 1, "trajopt_residual": 0.05, "trajopt_init_spread": 1.0, "gif_frames": 8,
               "prey_ppo_steps": 2_000, "prey_sac_steps": 800, "prey_episodes": 2, "prey_seeds": 2, "tqc_steps": 800,
@@ -455,7 +458,7 @@ def _result_from_rollout(ro: dict, plant):
 
 
 def _train_job(job: dict) -> tuple:
-    """One training run (its policy folder's name, e.g. ``ppo_s0``); module level so a worker process can run it."""
+    """One training run (returns its policy folder's name, e.g. ``ppo_s0``); module level for worker processes."""
     t0 = time.perf_counter()
     train(**job)
     return pathlib.Path(job["out"]).name, job["seed"], time.perf_counter() - t0

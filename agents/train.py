@@ -18,8 +18,9 @@ next to ``model.zip``). Checkpoints go to ``DIR/checkpoints``, an EvalCallback o
 trials (TongueTrack) or fresh prey (PreyStrike; every ``--eval-freq`` env steps, by default a
 quarter of the run) writes ``DIR/best_model.zip`` and ``DIR/evaluations.npz``, and the best policy
 with the VecNormalize statistics of its own moment as ``DIR/best/`` (a folder that
-:class:`LoadedPolicy` and ``agents.evaluate`` load; :class:`agents.callbacks.SaveBestPolicy`); logs are CSV (``DIR/progress.csv``) plus TensorBoard when tensorboard
-is installed; a progress bar is shown when tqdm and rich are installed. CPU only.
+:class:`LoadedPolicy` and ``agents.evaluate`` load; :class:`agents.callbacks.SaveBestPolicy`); logs
+are CSV (``DIR/progress.csv``) plus TensorBoard when tensorboard is installed; a progress bar is
+shown when tqdm and rich are installed. CPU only.
 """
 
 from __future__ import annotations
