@@ -13,6 +13,7 @@ itself (``agents.train._env_extras``).
 from __future__ import annotations
 
 import math
+import pathlib
 from typing import Sequence
 
 from stable_baselines3.common.callbacks import BaseCallback
@@ -154,8 +155,6 @@ class SaveBestPolicy(BaseCallback):
 
     def __init__(self, folder, verbose: int = 0) -> None:
         super().__init__(verbose)
-        import pathlib
-
         self.folder = pathlib.Path(folder)
         #: ``(timesteps, mean evaluation return)`` of every new best, in order.
         self.history: list = []

@@ -535,11 +535,25 @@ def trial_policy_folder(root, trial_id: str, seed: int) -> pathlib.Path:
     return pathlib.Path(root) / f"ppo_trial_{trial_id}_s{seed}"
 
 
-def load_trial_policy(folder) -> LoadedPolicy:
-    """A ``ppo_trial`` policy: the best of its evaluations (``FOLDER/best``, agents.train.BEST_DIR) of a
-    training run, or the folder itself when it holds that policy alone (an export, agents/pretrained)."""
+def trial_policy_source(folder) -> pathlib.Path:
+    """Where a ``ppo_trial`` folder's policy is: the best of its evaluations (``FOLDER/best``,
+    agents.train.BEST_DIR) of a training run, or the folder itself when it holds that policy alone
+    (an export, agents/pretrained). :func:`load_trial_policy` and ``agents.export`` read it there."""
     folder = pathlib.Path(folder)
-    return LoadedPolicy(folder / BEST_DIR if (folder / BEST_DIR).is_dir() else folder, "ppo")
+    return folder / BEST_DIR if (folder / BEST_DIR).is_dir() else folder
+
+
+def load_trial_policy(folder) -> LoadedPolicy:
+    """A ``ppo_trial`` policy (from :func:`trial_policy_source`)."""
+    return LoadedPolicy(trial_policy_source(folder), "ppo")
+
+
+def _per_trial_text(b: dict, load) -> str:
+    """The table header's words on the ``ppo_trial`` row (its budget, when this run trained it)."""
+    if load:
+        return "; ppo_trial: PPO trained on each held-out trial itself, the best of its evaluations there"
+    return (f"; ppo_trial: PPO {b['ppo_trial_steps']} env steps on each held-out trial itself, the best of "
+            f"evaluations there every {b['ppo_trial_eval_freq']}")
 
 
 def _load_root(load: str) -> pathlib.Path:
@@ -696,11 +710,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
               f"{b['fit_polish']} polish rollouts; trajopt: the open-loop fit + residual of {b['trajopt_knots']} "
               f"free knots (±{b['trajopt_residual']:g} of the action range), {b['trajopt_restarts']} "
               f"restarts × pop {b['trajopt_population']} × {b['trajopt_generations']}"
-              + (f"; ppo_trial: PPO {b['ppo_trial_steps']} env steps on each held-out trial itself, the best of "
-                 f"evaluations there every {b['ppo_trial_eval_freq']}" if per_trial and not load else
-                 "; ppo_trial: PPO trained on each held-out trial itself, the best of its evaluations there"
-                 if per_trial else "")
-              + "; mean ± 95 % CI")
+              + (_per_trial_text(b, load) if per_trial else "") + "; mean ± 95 % CI")
     iqm_table = stats.format_iqm_table(iqm, IQM_LABELS, IQM_FMTS)
     exc_table = excitations.format_table(exc_summary)
     notes = (f"IQM over seeds × held-out trials [95 % stratified-bootstrap CI] (rliable, {stats.REPS} resamples):\n\n"

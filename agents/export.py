@@ -24,7 +24,7 @@ import pathlib
 import re
 import sys
 
-from .train import BEST_DIR, export_small
+from .train import export_small
 
 NAME = re.compile(r"^(prey_)?(ppo|sac|tqc|crossq)_s\d+$")
 #: A ``ppo_trial`` policy (PPO trained on one held-out trial, agents.compare.PER_TRIAL): its run keeps the
@@ -37,8 +37,13 @@ def export_all(src, out) -> dict:
     src, out = pathlib.Path(src), pathlib.Path(out)
     sizes = {}
     for folder in sorted(p for p in src.iterdir() if p.is_dir() and (NAME.match(p.name) or TRIAL_NAME.match(p.name))):
-        from_ = folder / BEST_DIR if TRIAL_NAME.match(folder.name) and (folder / BEST_DIR).is_dir() else folder
-        sizes[folder.name] = export_small(from_, out / folder.name)
+        if TRIAL_NAME.match(folder.name):
+            from .compare import trial_policy_source
+
+            folder_of_policy = trial_policy_source(folder)
+        else:
+            folder_of_policy = folder
+        sizes[folder.name] = export_small(folder_of_policy, out / folder.name)
     if not sizes:
         raise FileNotFoundError(f"no {{algo}}_s{{seed}} policy folders in {src}")
     return sizes
