@@ -59,7 +59,8 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from frogtongue.fit import DEFAULT_GENERATIONS, DEFAULT_POLISH_EVALUATIONS, DEFAULT_POPULATION, DEFAULT_RESTARTS
 
-from .train import BEST_DIR, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train, trials_by_id
+from .train import (AUGMENTED_TRAIN_TRIALS, BEST_DIR, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train,
+                    trials_by_id)
 
 CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac")
 #: PPO trained on each held-out trial itself: the ``ppo`` entry of agents/configs/ppo.yml with its
@@ -68,6 +69,11 @@ CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac
 #: (agents.train.BEST_DIR). The footing of the ``openloop`` and ``trajopt`` rows, which are inverse
 #: solutions on the held-out trial too; ``ppo`` never sees it (docs/policies.md).
 PER_TRIAL = ("ppo_trial",)
+#: The ``ppo`` row's training trials (agents.train.AUGMENTED_TRAIN_TRIALS: the six of the split and 18
+#: synthesized); it is evaluated on them every ``ppo_eval_freq`` env steps and the best policy is kept
+#: (never chosen on the held-out trials). The other learned rows train on agents.train.TRAIN_TRIALS and
+#: keep their final policy. ``--train-trials`` sets every row's.
+PPO_TRAIN_TRIALS = AUGMENTED_TRAIN_TRIALS
 #: The rows of the PreyCapture-v0 block (fresh prey per episode; no reference trial, so no open-loop fit).
 #: SAC is not among the defaults (it does not learn TongueTrack at the main job's budget, docs/policies.md,
 #: and the block would double the main job's training time); ``--prey-controllers random,zero,ppo,sac``.
@@ -93,15 +99,16 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     # The open-loop fit: `frogtongue fit`'s own defaults (frogtongue.fit.DEFAULT_*).
-    "default": {"ppo_steps": 300_000, "ppo_trial_steps": 600_000, "ppo_trial_eval_freq": 10_000,
-                "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
+    "default": {"ppo_steps": 600_000, "ppo_eval_freq": 25_000, "ppo_trial_steps": 600_000,
+                "ppo_trial_eval_freq": 10_000, "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
                 "fit_generations": DEFAULT_GENERATIONS, "fit_restarts": DEFAULT_RESTARTS,
                 "fit_polish": DEFAULT_POLISH_EVALUATIONS, "trajopt_knots": 8, "trajopt_population": 16,
                 "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,
                 "trajopt_init_spread": 1.0, "gif_frames": 60,
                 "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,
                 "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000},
-    "quick": {"ppo_steps": 4_000, "ppo_trial_steps": 2_000, "ppo_trial_eval_freq": 500, "sac_steps": 800,
+    "quick": {"ppo_steps": 4_000, "ppo_eval_freq": 2_000, "ppo_trial_steps": 2_000, "ppo_trial_eval_freq": 500,
+              "sac_steps": 800,
               "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
               "fit_polish": 0, "trajopt_knots": 2, "trajopt_population": 4, "trajopt_generations": 1,
               "trajopt_restarts": 1, "trajopt_residual": 0.05, "trajopt_init_spread": 1.0, "gif_frames": 8,
@@ -535,17 +542,24 @@ def trial_policy_folder(root, trial_id: str, seed: int) -> pathlib.Path:
     return pathlib.Path(root) / f"ppo_trial_{trial_id}_s{seed}"
 
 
-def trial_policy_source(folder) -> pathlib.Path:
-    """Where a ``ppo_trial`` folder's policy is: the best of its evaluations (``FOLDER/best``,
-    agents.train.BEST_DIR) of a training run, or the folder itself when it holds that policy alone
-    (an export, agents/pretrained). :func:`load_trial_policy` and ``agents.export`` read it there."""
+def kept_policy_source(folder) -> pathlib.Path:
+    """Where a run's evaluated policy is: the best of its evaluations (``FOLDER/best``,
+    agents.train.BEST_DIR) when they were on its own training trials (a ``ppo_trial`` run, the
+    ``ppo`` row's), so it was never chosen on the trials it is scored on; else the folder itself:
+    the final policy, or an export that holds the kept one alone (agents/pretrained).
+    :func:`run` and ``agents.export`` read it there."""
     folder = pathlib.Path(folder)
-    return folder / BEST_DIR if (folder / BEST_DIR).is_dir() else folder
+    best = folder / BEST_DIR
+    if best.is_dir():
+        info = json.loads((best / "train.json").read_text(encoding="utf-8"))
+        if info.get("eval_trials") and set(info["eval_trials"]) <= set(info.get("train_trials") or ()):
+            return best
+    return folder
 
 
 def load_trial_policy(folder) -> LoadedPolicy:
-    """A ``ppo_trial`` policy (from :func:`trial_policy_source`)."""
-    return LoadedPolicy(trial_policy_source(folder), "ppo")
+    """A ``ppo_trial`` policy (from :func:`kept_policy_source`)."""
+    return LoadedPolicy(kept_policy_source(folder), "ppo")
 
 
 def _per_trial_text(b: dict, load) -> str:
@@ -556,13 +570,26 @@ def _per_trial_text(b: dict, load) -> str:
             f"evaluations there every {b['ppo_trial_eval_freq']}")
 
 
+def _trained_text(b: dict, learned, trials_of: dict) -> str:
+    """The table header's words on how the learned rows were trained (steps, trials, which policy is kept)."""
+    parts = []
+    for x in learned:
+        trials = trials_of[x]
+        on = f"{len(trials)} trials ({trials[0]} … {trials[-1]})" if len(trials) > 8 else ", ".join(trials)
+        kept = f", the best of evaluations on them every {b['ppo_eval_freq']} kept" if x == "ppo" and \
+            b["ppo_eval_freq"] else ""
+        parts.append(f"{x.upper() if x != 'crossq' else 'CrossQ'} {b[x + '_steps']} env steps per seed on {on}{kept}")
+    return " / ".join(parts)
+
+
 def _load_root(load: str) -> pathlib.Path:
     return PRETRAINED_DIR if load == "pretrained" else pathlib.Path(load)
 
 
 def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequence[int]] = 5,
         load: Optional[str] = None,
-        controllers=CONTROLLERS, eval_trials=EVAL_TRIALS, train_trials=TRAIN_TRIALS, budget: Optional[dict] = None,
+        controllers=CONTROLLERS, eval_trials=EVAL_TRIALS, train_trials: Optional[Sequence[str]] = None,
+        budget: Optional[dict] = None,
         verbose: bool = True, argv=None, jobs: Optional[int] = None, configs: Optional[dict] = None,
         prey_controllers=PREY_CONTROLLERS, fit_cache: Optional[str] = None) -> dict:
     """Train (or ``load``: a folder of policies, or ``"pretrained"``), evaluate, write every artifact.
@@ -573,6 +600,11 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
     The open-loop fits (one per trial and seed, at ``budget``'s fit settings) are cached as JSON in
     ``fit_cache`` (default ``OUT/fits``); a residual policy trains on the fits of its training trials
     and is evaluated on the held-out trial's fit, the one the ``openloop`` row replays.
+
+    ``train_trials``: every learned row's training trials (default: :data:`PPO_TRAIN_TRIALS` for
+    ``ppo``, agents.train.TRAIN_TRIALS for the others). ``ppo`` keeps the best of its evaluations on
+    its training trials every ``ppo_eval_freq`` env steps (0: the former protocol of the other rows,
+    its final policy, its evaluations during training on ``eval_trials`` only logged).
 
     ``seeds``: N (seeds 0..N-1) or the seeds themselves (e.g. ``[3, 4]``: a sweep's missing seeds;
     each seed's policies, fits and rows are those of any run that has it). The PreyCapture block
@@ -603,6 +635,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                                                                                          prey_seed_list))
                  for a in algos for s in some}
     per_trial = [c for c in PER_TRIAL if c in controllers]
+    trials_of = {a: list(train_trials if train_trials is not None else
+                         PPO_TRAIN_TRIALS if a == "ppo" else TRAIN_TRIALS) for a in LEARNED}
     trial_folder_of = {(tid, s): trial_policy_folder(root, tid, s) for tid in (eval_trials if per_trial else ())
                        for s in seed_list}
     fit_kw = {"population": b["fit_population"], "generations": b["fit_generations"], "restarts": b["fit_restarts"],
@@ -618,14 +652,18 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                                    residual_fit=fit_kw))
         for (task, algo, s), folder in folder_of.items():
             steps = b[f"{algo}_steps"] if task == "track" else b[f"prey_{algo}_steps"]
+            trained_on = trials_of[algo]
+            keep_best = task == "track" and algo == "ppo" and b["ppo_eval_freq"] > 0
+            evals = dict(eval_trials=trained_on, eval_freq=int(b["ppo_eval_freq"])) if keep_best else \
+                dict(eval_trials=list(eval_trials))
             train_jobs.append(dict(algo=algo, env_id=TRACK if task == "track" else PREY, timesteps=steps, seed=s,
-                                   out=str(folder), train_trials=list(train_trials), eval_trials=list(eval_trials),
+                                   out=str(folder), train_trials=trained_on, **evals,
                                    overrides=QUICK_OVERRIDES[algo] if quick else None, checkpoints=not quick,
                                    progress_bar=False, config=(configs or {}).get(algo), fit_cache=fit_cache,
                                    residual_fit=fit_kw))
         train_all(train_jobs, default_jobs() if jobs is None else int(jobs), log)
     for (task, algo, s), folder in folder_of.items():
-        policies[(algo, s) if task == "track" else ("prey", algo, s)] = LoadedPolicy(folder, algo)
+        policies[(algo, s) if task == "track" else ("prey", algo, s)] = LoadedPolicy(kept_policy_source(folder), algo)
     for (tid, s), folder in trial_folder_of.items():
         policies[("ppo_trial", tid, s)] = load_trial_policy(folder)
     rows, rollouts, fits, all_rollouts, trajopt_runs = [], {}, {}, {}, []
@@ -694,7 +732,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                 "configs": {a: str((configs or {}).get(a) or f"agents/configs/{a}.yml")
                             for a in dict.fromkeys(learned + prey_learned + (["ppo"] if per_trial else []))},
                 "env": TRACK, "prey_env": PREY, "prey_controllers": list(prey_controllers),
-                "train_trials": list(train_trials), "eval_trials": list(eval_trials), "controllers": list(controllers),
+                "train_trials": {a: trials_of[a] for a in learned}, "eval_trials": list(eval_trials),
+                "controllers": list(controllers),
                 "success": f"tongue-tip RMSE < {SUCCESS_TONGUE_RMSE_M * 1e3:.0f} mm",
                 "ci": "95 % Student t over seeds of the per-seed mean over held-out trials",
                 "iqm": f"rliable IQM over seeds × trials, 95 % stratified bootstrap CI ({stats.REPS} resamples, "
@@ -702,8 +741,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                 "versions": _versions(), "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
                 "elapsed_s": time.perf_counter() - t_start}
     trained = "loaded from " + (str(root) if load != "pretrained" else "agents/pretrained") if load else \
-        (" / ".join(f"{x.upper() if x != 'crossq' else 'CrossQ'} {b[x + '_steps']}" for x in learned)
-         + f" env steps per seed on {', '.join(train_trials)}")
+        _trained_text(b, learned, trials_of)
     header = (f"{TRACK}: held-out trials {', '.join(eval_trials)}; {seeds_text(seed_list)}; {trained}; "
               "open-loop fit DE "
               f"{b['fit_restarts']} restarts × pop {b['fit_population']} × {b['fit_generations']} generations + "
@@ -766,15 +804,20 @@ def main(argv=None) -> int:
                    help="a folder with {ppo,sac}_s{seed}/ and prey_{ppo,sac}_s{seed}/ policies (e.g. RUN/policies), "
                         "or 'pretrained' (the small policies shipped in agents/pretrained)")
     p.add_argument("--ppo-steps", type=int, default=None)
+    p.add_argument("--ppo-eval-freq", type=int, default=None,
+                   help="evaluate the ppo row's policy on its training trials every N env steps and keep the best "
+                        "(default 25000; 0: keep its final policy, as the other rows do, logging evaluations on "
+                        "the held-out trials)")
     p.add_argument("--ppo-trial-steps", type=int, default=None,
                    help="env steps of each ppo_trial policy (PPO on one held-out trial; default 600000)")
     p.add_argument("--sac-steps", type=int, default=None)
     p.add_argument("--prey-ppo-steps", type=int, default=None)
     p.add_argument("--prey-sac-steps", type=int, default=None)
     p.add_argument("--prey-episodes", type=int, default=None, help="fresh prey per seed in the PreyCapture block")
-    p.add_argument("--train-trials", default=",".join(TRAIN_TRIALS),
-                   help="the tracking policies' training trials (comma-separated; later trials of a shipped "
-                        "individual, e.g. L-1_t4, are synthesized by the set's generator)")
+    p.add_argument("--train-trials", default=None,
+                   help="every tracking policy's training trials (comma-separated; later trials of a shipped "
+                        "individual, e.g. L-1_t4, are synthesized by the set's generator; default: ppo on the 24 "
+                        f"of agents.train.AUGMENTED_TRAIN_TRIALS, the others on {','.join(TRAIN_TRIALS)})")
     p.add_argument("--controllers", default=",".join(CONTROLLERS))
     p.add_argument("--prey-controllers", default=None,
                    help=f"rows of the {PREY} block (default: those of --controllers it has, of {PREY_CONTROLLERS}; "
@@ -789,7 +832,10 @@ def main(argv=None) -> int:
     p.add_argument("--jobs", type=int, default=None,
                    help="training processes at once (default: the usable cores); results do not depend on it")
     a = p.parse_args(argv)
-    budget = {k: v for k, v in (("ppo_steps", a.ppo_steps), ("ppo_trial_steps", a.ppo_trial_steps),
+    if a.ppo_eval_freq is not None and a.ppo_eval_freq < 0:
+        p.error("--ppo-eval-freq: must be >= 0")
+    budget = {k: v for k, v in (("ppo_steps", a.ppo_steps), ("ppo_eval_freq", a.ppo_eval_freq),
+                                ("ppo_trial_steps", a.ppo_trial_steps),
                                 ("sac_steps", a.sac_steps),
                                 ("prey_ppo_steps", a.prey_ppo_steps), ("prey_sac_steps", a.prey_sac_steps),
                                 ("prey_episodes", a.prey_episodes)) if v is not None}
@@ -813,7 +859,7 @@ def main(argv=None) -> int:
     seeds = a.seed_list if a.seed_list is not None else a.seeds
     run(a.out, quick=a.quick, seeds=seeds, load=a.load, controllers=ctrl, budget=budget, argv=argv, jobs=a.jobs,
         configs=configs, prey_controllers=prey_ctrl, fit_cache=a.fit_cache,
-        train_trials=[t for t in a.train_trials.split(",") if t])
+        train_trials=None if a.train_trials is None else [t for t in a.train_trials.split(",") if t])
     return 0
 
 

@@ -3,7 +3,8 @@
     python -m agents.export RUN/policies [--out agents/pretrained] [--results RUN]
 
 Every ``{algo}_s{seed}``, ``prey_{algo}_s{seed}`` and ``ppo_trial_{trial}_s{seed}`` folder of
-``RUN/policies`` (an ``agents.compare`` run; of a ``ppo_trial`` run, the kept policy in its ``best/``)
+``RUN/policies`` (an ``agents.compare`` run; of a ``ppo_trial`` run or the ``ppo`` row's, the kept policy in its
+``best/``, agents.compare.kept_policy_source)
 becomes ``OUT/<same name>/`` with the acting network alone
 (``policy.pt``: no optimizer state, no critic, no replay buffer), the observation statistics
 (``obs_norm.npz``) and ``train.json`` (:func:`agents.train.export_small`). They act as the
@@ -24,11 +25,12 @@ import pathlib
 import re
 import sys
 
+from .compare import kept_policy_source
 from .train import export_small
 
 NAME = re.compile(r"^(prey_)?(ppo|sac|tqc|crossq)_s\d+$")
-#: A ``ppo_trial`` policy (PPO trained on one held-out trial, agents.compare.PER_TRIAL): its run keeps the
-#: policy that is evaluated in ``best/``, and that is what is exported.
+#: A ``ppo_trial`` policy (PPO trained on one held-out trial, agents.compare.PER_TRIAL). Its run, like the
+#: ``ppo`` row's, keeps the policy that is evaluated in ``best/``, and that is what is exported.
 TRIAL_NAME = re.compile(r"^ppo_trial_(?P<trial>.+)_s(?P<seed>\d+)$")
 
 
@@ -37,13 +39,7 @@ def export_all(src, out) -> dict:
     src, out = pathlib.Path(src), pathlib.Path(out)
     sizes = {}
     for folder in sorted(p for p in src.iterdir() if p.is_dir() and (NAME.match(p.name) or TRIAL_NAME.match(p.name))):
-        if TRIAL_NAME.match(folder.name):
-            from .compare import trial_policy_source
-
-            folder_of_policy = trial_policy_source(folder)
-        else:
-            folder_of_policy = folder
-        sizes[folder.name] = export_small(folder_of_policy, out / folder.name)
+        sizes[folder.name] = export_small(kept_policy_source(folder), out / folder.name)
     if not sizes:
         raise FileNotFoundError(f"no {{algo}}_s{{seed}} policy folders in {src}")
     return sizes

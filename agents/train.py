@@ -48,6 +48,10 @@ CONFIG_DIR = pathlib.Path(__file__).resolve().parent / "configs"
 #: The default split of the shipped set: trials 1 and 2 of each individual train, trial 3 is held out.
 TRAIN_TRIALS = ("L-1_t1", "L-1_t2", "L-2_t1", "L-2_t2", "L-3_t1", "L-3_t2")
 EVAL_TRIALS = ("L-1_t3", "L-2_t3", "L-3_t3")
+#: The split's training trials and trials 4-9 of each individual (synthesized by the set's generator,
+#: frogtongue.synth v2; :func:`trials_by_id`), trial by trial: 24 trials, the ``ppo`` row's training set
+#: (agents.compare; docs/policies.md, "More training trials").
+AUGMENTED_TRAIN_TRIALS = TRAIN_TRIALS + tuple(f"L-{i}_t{j}" for j in range(4, 10) for i in (1, 2, 3))
 ALGOS = ("ppo", "sac", "tqc", "crossq")
 #: Off-policy algorithms with a tanh-squashed Gaussian actor (SAC and its sb3-contrib relatives).
 SAC_LIKE = ("sac", "tqc", "crossq")
