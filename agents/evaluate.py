@@ -10,8 +10,9 @@ observation's reference lookaheads (``lookahead_s``) and the plant (``plant``, s
 plant axis) are kept, as in :mod:`agents.compare`. A
 residual policy (:mod:`agents.residual`) acts on the open-loop fit of each trial saved beside it
 (``residual_bases.npz``: its training and eval trials), so only those trials can be scored.
-TongueTrack: each episode tracks one of ``--trials``, cycled (default: the policy's own eval trials
-in its ``train.json`` -- the held-out trials, or a ``ppo_trial`` policy's trial -- else the held-out ones);
+TongueTrack: each episode tracks one of ``--trials``, cycled (default :func:`default_trials`: the
+policy's own eval trials in its ``train.json`` when they are held out from its training or it trained
+on one trial alone -- a ``ppo_trial`` policy's --, else the split's held-out ones);
 PreyStrike and PreyCapture: each episode draws a fresh prey (reset seed ``S + episode``). Prints
 mean ± 95 % CI (Student t over episodes) of the return, the success rate (PreyStrike: contact;
 PreyCapture: the prey inside the closed mouth; TongueTrack: tongue-tip RMSE below 2 mm at the
@@ -47,6 +48,17 @@ def pretrained(name: str) -> pathlib.Path:
     return PRETRAINED_DIR / name
 
 
+def default_trials(meta: dict) -> list:
+    """A tracking policy's default trials, from its ``train.json`` (``meta``): its eval trials when none
+    of them is a training trial, or when it trained on one trial alone (a ``ppo_trial`` policy); else
+    agents.train.EVAL_TRIALS, the split's held-out trials (e.g. the ``ppo`` row's policy, kept by its
+    evaluations on its 24 training trials)."""
+    ev, tr = list(meta.get("eval_trials") or []), list(meta.get("train_trials") or [])
+    if ev and (not set(ev) & set(tr) or len(tr) == 1):
+        return ev
+    return list(EVAL_TRIALS)
+
+
 def evaluate(folder, episodes: int = 30, seed: int = 0, trials: Optional[Sequence[str]] = None) -> dict:
     """Run ``episodes`` deterministic episodes of the saved policy; per-episode rows and a summary."""
     import gymnasium as gym
@@ -63,7 +75,7 @@ def evaluate(folder, episodes: int = 30, seed: int = 0, trials: Optional[Sequenc
     policy = LoadedPolicy(folder, meta.get("algo"))
     rows = []
     if is_tracking(env_id):
-        tr_list = trials_by_id(list(trials or meta.get("eval_trials") or EVAL_TRIALS), env_id)
+        tr_list = trials_by_id(list(trials or default_trials(meta)), env_id)
         # A residual policy acts on each trial's open-loop fit, saved beside it (no refit).
         bases = policy.saved_bases() if policy.residual else {}
         missing = [t.id for t in tr_list if policy.residual and t.id not in bases]
@@ -112,7 +124,8 @@ def main(argv=None) -> int:
     p.add_argument("--episodes", type=int, default=30)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--trials", default=None,
-                   help="TongueTrack: trials to cycle through (default: the policy's eval trials in its train.json, "
+                   help="TongueTrack: trials to cycle through (default: the policy's eval trials in its train.json "
+                        "when they are held out from its training or it trained on one trial alone, "
                         f"else {','.join(EVAL_TRIALS)})")
     p.add_argument("--json", default=None, help="also write every episode and the summary here")
     a = p.parse_args(argv)

@@ -12,8 +12,9 @@ full policies do, bit for bit, so ``python -m agents.compare --load pretrained``
 run's learned rows and ``python -m agents.evaluate --pretrained NAME`` scores one, with no training.
 With ``--results RUN``, ``OUT/expected.json`` records the run's return of each seed-0 policy on
 the episode ``agents.evaluate --pretrained NAME --episodes 1`` plays (TongueTrack: the first of
-the policy's eval trials, reset seed 0 -- the first held-out trial, or a ``ppo_trial`` policy's own;
-PreyCapture: prey 0 of seed 0), which tests/test_agents.py checks.
+the policy's default trials, agents.evaluate.default_trials, reset seed 0 -- the first held-out
+trial, or a ``ppo_trial`` policy's own; PreyCapture: prey 0 of seed 0), which tests/test_agents.py
+checks.
 """
 
 from __future__ import annotations

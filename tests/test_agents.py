@@ -560,6 +560,21 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     assert "seed 1;" in (out5 / "table.md").read_text()
 
 
+def test_evaluate_defaults_to_held_out_trials_unless_the_policy_was_made_for_one_trial():
+    """A policy scored by default on the trials it was selected on would flatter it: the ppo row's,
+    kept by its evaluations on its 24 training trials, defaults to the split's held-out trials; a
+    policy evaluated on held-out trials keeps those; a ppo_trial policy (one trial, trained and
+    evaluated there) plays its own trial."""
+    from agents.evaluate import default_trials
+    from agents.train import AUGMENTED_TRAIN_TRIALS, EVAL_TRIALS, TRAIN_TRIALS
+
+    aug = list(AUGMENTED_TRAIN_TRIALS)
+    assert default_trials({"train_trials": aug, "eval_trials": aug}) == list(EVAL_TRIALS)
+    assert default_trials({"train_trials": list(TRAIN_TRIALS), "eval_trials": ["L-2_t3"]}) == ["L-2_t3"]
+    assert default_trials({"train_trials": ["L-1_t3"], "eval_trials": ["L-1_t3"]}) == ["L-1_t3"]
+    assert default_trials({"train_trials": list(TRAIN_TRIALS)}) == list(EVAL_TRIALS)
+
+
 @pytest.mark.parametrize("env_id", [PREY, TRACK, "frogtongue/PreyStrike-v0", "frogtongue/TongueTrack-v0"])
 def test_evaluate_scores_a_saved_policy_on_fresh_episodes(tmp_path, env_id, capsys):
     from agents.evaluate import evaluate, main
