@@ -1,8 +1,8 @@
 """Learned controllers vs the paper's open-loop EMG control on held-out trials.
 
     python -m agents.compare [--quick] [--out DIR] [--seeds N | --seed-list 3,4] [--load DIR|pretrained] [--jobs J]
-        [--ppo-steps N] [--ppo-trial-steps N] [--sac-steps N] [--ppo-config FILE] [--sac-config FILE]
-        [--controllers a,b] [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
+        [--ppo-steps N] [--ppo-eval-freq N] [--ppo-trial-steps N] [--sac-steps N] [--ppo-config FILE]
+        [--sac-config FILE] [--train-trials a,b] [--controllers a,b] [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
 
 Task: ``frogtongue/TongueTrack-v1`` (:data:`agents.train.TRACK`, the plant with a mouth) on the
 mouth plant's reference set, then a ``frogtongue/PreyCapture-v0`` block (:data:`agents.train.PREY`,
@@ -15,7 +15,9 @@ replayed through ``action_mode="raw"``), ``trajopt`` (free-form open-loop inputs
 held-out trial on the env's own reward, in Rust: :mod:`frogtongue.trajopt`, seed = run seed, as
 residual profiles added to the open-loop fit's inputs of the same trial and seed, so it never
 scores below the ``openloop`` row's replay),
-``ppo`` and ``sac`` (trained on the training trials, one policy per seed, final policy evaluated
+``ppo`` (trained on :data:`PPO_TRAIN_TRIALS`, the training trials and 18 more synthesized by the
+set's generator, one policy per seed, the best of its deterministic evaluations on those trials
+kept), ``sac`` (trained on the training trials, one policy per seed, final policy evaluated
 deterministically), ``ppo_trial`` (PPO trained on the held-out trial itself, one policy per trial
 and seed, the best of its deterministic evaluations on that trial kept: the footing of ``openloop``
 and ``trajopt``, :data:`PER_TRIAL`); on request ``tqc`` and ``crossq`` (sb3-contrib). Split of the
@@ -34,8 +36,8 @@ bursts' timing against the fitted EMG.
 Writes into DIR: ``results.csv``, ``prey_results.csv``, ``excitations.csv``, ``results.json``,
 ``table.md``, ``paths.png``, ``excitations.png``, ``excitation_timing.png``,
 ``performance_profile.png``, ``strike_openloop.gif``, ``strike_ppo.gif``, ``command.txt`` (the
-exact command and package versions) and ``policies/{ppo,sac}_s{seed}/``,
-``policies/ppo_trial_{trial}_s{seed}/`` (the kept policy in its ``best/``),
+exact command and package versions) and ``policies/{ppo,sac}_s{seed}/`` (``ppo``'s kept policy in
+its ``best/``), ``policies/ppo_trial_{trial}_s{seed}/`` (the kept policy in its ``best/``),
 ``policies/prey_ppo_s{seed}/`` (reload with ``--load``; ``--load pretrained``: agents/pretrained)
 and ``fits/`` (the open-loop fits per trial and seed as JSON, reused by later runs given the same
 ``--fit-cache``; a residual PPO config, :mod:`agents.residual`, trains on its training trials' fits and
