@@ -175,13 +175,17 @@ def test_training_a_residual_policy_saves_its_bases_and_evaluates_on_them(tmp_pa
 
 def test_compare_scores_a_residual_ppo_row_on_the_openloop_rows_fits(tmp_path):
     """agents.compare with a residual PPO config: the policy trains on its training trials' fits and
-    is scored on each held-out trial's fit, the one the openloop row replays (the shared fit cache)."""
+    is scored on each held-out trial's fit, the one the openloop row replays (the shared fit cache).
+    At the ppo row's former protocol, where the residual rows of docs/policies.md were measured (the
+    split's six training trials, the final policy)."""
     from agents.compare import main
+    from agents.train import TRAIN_TRIALS
 
     out = tmp_path / "run"
     cfg = str(ROOT / "agents" / "configs" / "ablations" / "ppo_residual_noobs.yml")
     assert main(["--quick", "--seeds", "1", "--controllers", "zero,openloop,ppo", "--prey-controllers", "",
-                 "--ppo-config", cfg, "--jobs", "1", "--out", str(out)]) == 0
+                 "--ppo-config", cfg, "--jobs", "1", "--ppo-eval-freq", "0", "--train-trials", ",".join(TRAIN_TRIALS),
+                 "--out", str(out)]) == 0
     data = json.loads((out / "results.json").read_text())
     assert {r["controller"] for r in data["rows"]} == {"zero", "openloop", "ppo"}
     fits = sorted(p.name.split("_s")[0] for p in (out / "fits").glob("*.json"))

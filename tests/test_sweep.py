@@ -33,11 +33,15 @@ def by_key(rows) -> dict:
 
 @pytest.fixture(scope="module")
 def compare_quick(tmp_path_factory):
-    """``agents.compare --quick --seeds 2 --controllers ppo``: what quick.yml must reproduce."""
+    """``agents.compare --quick --seeds 2 --controllers ppo`` at the ppo row's former protocol (the
+    split's six training trials, the final policy: ``--ppo-eval-freq 0``, agents.train.TRAIN_TRIALS),
+    which is a sweep's: what quick.yml must reproduce."""
     from agents.compare import main as compare_main
+    from agents.train import TRAIN_TRIALS
 
     out = tmp_path_factory.mktemp("compare")
-    assert compare_main(["--quick", "--seeds", "2", "--controllers", "ppo", "--out", str(out)]) == 0
+    assert compare_main(["--quick", "--seeds", "2", "--controllers", "ppo", "--ppo-eval-freq", "0",
+                         "--train-trials", ",".join(TRAIN_TRIALS), "--out", str(out)]) == 0
     return read_rows(out / "results.csv")
 
 
