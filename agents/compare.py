@@ -552,7 +552,7 @@ def kept_policy_source(folder) -> pathlib.Path:
     :func:`run` and ``agents.export`` read it there."""
     folder = pathlib.Path(folder)
     best = folder / BEST_DIR
-    if best.is_dir():
+    if (best / "train.json").is_file():  # written when its run ends (an interrupted run has none)
         info = json.loads((best / "train.json").read_text(encoding="utf-8"))
         if info.get("eval_trials") and set(info["eval_trials"]) <= set(info.get("train_trials") or ()):
             return best

@@ -560,6 +560,30 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     assert "seed 1;" in (out5 / "table.md").read_text()
 
 
+def test_a_runs_best_policy_is_kept_only_when_it_was_chosen_on_its_own_training_trials(tmp_path):
+    """kept_policy_source: ``best/`` of a run evaluated on its training trials (ppo, ppo_trial); the
+    final policy of a run whose evaluations were on other (held-out) trials, of a PreyCapture run
+    (no trials) and of a run interrupted before it wrote ``best/train.json``."""
+    from agents.compare import kept_policy_source
+
+    def run(name, train_trials, eval_trials, finished=True):
+        folder = tmp_path / name
+        (folder / "best").mkdir(parents=True)
+        if finished:
+            meta = {"train_trials": train_trials, "eval_trials": eval_trials}
+            (folder / "best" / "train.json").write_text(json.dumps(meta))
+        return folder
+
+    six, held = ["L-1_t1", "L-2_t1", "L-3_t1", "L-1_t2", "L-2_t2", "L-3_t2"], ["L-1_t3", "L-2_t3", "L-3_t3"]
+    assert kept_policy_source(run("ppo", six, six)) == tmp_path / "ppo" / "best"
+    assert kept_policy_source(run("ppo_trial", ["L-2_t3"], ["L-2_t3"])) == tmp_path / "ppo_trial" / "best"
+    assert kept_policy_source(run("sac", six, held)) == tmp_path / "sac"
+    assert kept_policy_source(run("some", six, six[:2] + held[:1])) == tmp_path / "some"
+    assert kept_policy_source(run("prey", [], [])) == tmp_path / "prey"
+    assert kept_policy_source(run("cut", six, six, finished=False)) == tmp_path / "cut"
+    assert kept_policy_source(tmp_path / "export") == tmp_path / "export"
+
+
 def test_evaluate_defaults_to_held_out_trials_unless_the_policy_was_made_for_one_trial():
     """A policy scored by default on the trials it was selected on would flatter it: the ppo row's,
     kept by its evaluations on its 24 training trials, defaults to the split's held-out trials; a
