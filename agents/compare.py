@@ -2,7 +2,8 @@
 
     python -m agents.compare [--quick] [--out DIR] [--seeds N | --seed-list 3,4] [--load DIR|pretrained] [--jobs J]
         [--ppo-steps N] [--ppo-eval-freq N] [--ppo-trial-steps N] [--sac-steps N] [--ppo-config FILE]
-        [--sac-config FILE] [--train-trials a,b] [--controllers a,b] [--prey-controllers a,b] [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
+        [--sac-config FILE] [--train-trials a,b] [--controllers a,b] [--prey-controllers a,b]
+        [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
 
 Task: ``frogtongue/TongueTrack-v1`` (:data:`agents.train.TRACK`, the plant with a mouth) on the
 mouth plant's reference set, then a ``frogtongue/PreyCapture-v0`` block (:data:`agents.train.PREY`,
