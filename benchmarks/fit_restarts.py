@@ -14,11 +14,12 @@ results from such a file instead of running it (refused unless its budget is the
 
     python benchmarks/fit_restarts.py [--family mallett-2001] [--trials L-1_t1,...] [--no-scipy] [--json FILE]
         [--seeds 0,1,2] [--population N --generations N --restarts N --polish N]  (default: the fit's defaults)
-        [--write-scipy-reference FILE | --scipy-reference FILE] [--scipy-seed S]
+        [--write-scipy-reference FILE | --scipy-reference FILE] [--scipy-seed S] [--scipy-popsize N]
 
 ``--scipy-seed S`` compares every fit seed with scipy's run of seed S (default: scipy runs with each
 fit's own seed), e.g. ``--seeds 0,1,2,3 --scipy-seed 0 --scipy-reference FILE``: how often fits of
-other seeds reach the stored seed-0 result.
+other seeds reach the stored seed-0 result. ``--scipy-popsize N`` runs scipy live with population
+N × 6 instead of the comparison's 8 × 6 (scipy's own default is 15).
 """
 
 from __future__ import annotations
@@ -34,12 +35,16 @@ import frogtongue
 from frogtongue import fit
 
 
-def scipy_fit(tr, budget: int, seed: int) -> dict:
+#: scipy's ``popsize`` of the comparison: its population is popsize × d = 48 members (scipy's own
+#: default is 15, 90 members; ``--scipy-popsize``).
+SCIPY_POPSIZE = 8
+
+
+def scipy_fit(tr, budget: int, seed: int, popsize: int = SCIPY_POPSIZE) -> dict:
     from scipy.optimize import differential_evolution
 
     score, lo, hi = fit.objective(tr)
     d = len(lo)
-    popsize = 8  # scipy's population is popsize × d = 48 members
     members = popsize * d
     maxiter = max(1, math.ceil(budget / members) - 1)
     t0 = time.perf_counter()
@@ -74,7 +79,14 @@ def main() -> None:
     ap.add_argument("--write-scipy-reference", default=None, metavar="FILE")
     ap.add_argument("--scipy-reference", default=None, metavar="FILE")
     ap.add_argument("--scipy-seed", type=int, default=None, help="scipy's seed for every fit (default: the fit's)")
+    ap.add_argument("--scipy-popsize", type=int, default=SCIPY_POPSIZE,
+                    help=f"scipy's popsize (population popsize x 6; default {SCIPY_POPSIZE}, scipy's own default 15); "
+                         "the stored reference is at the default")
     a = ap.parse_args()
+    if a.scipy_popsize < 1:
+        ap.error(f"--scipy-popsize must be at least 1, got {a.scipy_popsize}")
+    if a.scipy_popsize != SCIPY_POPSIZE and (a.scipy_reference or a.write_scipy_reference):
+        ap.error(f"the stored scipy reference is at popsize {SCIPY_POPSIZE}; --scipy-popsize runs scipy live")
     stored = None
     if a.scipy_reference:
         with open(a.scipy_reference, encoding="utf-8") as fh:
@@ -114,7 +126,8 @@ def main() -> None:
             else:
                 key = (tr.id, budget, scipy_seed)
                 if key not in scipy_runs:
-                    scipy_runs[key] = dict(scipy_fit(tr, budget, scipy_seed), plant_digest=plant_digest(tr))
+                    scipy_runs[key] = dict(scipy_fit(tr, budget, scipy_seed, a.scipy_popsize),
+                                           plant_digest=plant_digest(tr))
                 s = scipy_runs[key]
             row["scipy"] = s
             line += f" {s['score']:7.4f} {s['evaluations']:8d} {s['elapsed_s']:7.1f} {'yes' if r.score >= s['score'] else 'NO':>8}"
@@ -137,7 +150,8 @@ def main() -> None:
             raise SystemExit("--write-scipy-reference needs one scipy seed and one fit budget")
         ref = {"command": REFERENCE_COMMAND, "scipy": scipy.__version__, "budget": budgets.pop(),
                "seed": seeds[0] if a.scipy_seed is None else a.scipy_seed,
-               "settings": "differential_evolution(popsize=8, maxiter=ceil(budget / 48) - 1, polish=False, tol=0, "
+               "settings": f"differential_evolution(popsize={SCIPY_POPSIZE}, maxiter=ceil(budget / {6 * SCIPY_POPSIZE}) - 1, "
+                           "polish=False, tol=0, "
                            "atol=0, mutation=(0.5, 1.0), recombination=0.7) on fit.objective, paper bounds",
                "trials": {r["trial"]: {k: r["scipy"][k] for k in ("score", "x", "evaluations", "plant_digest")}
                           for r in rows}}

@@ -306,6 +306,16 @@ def _default_budget():
     return fit.DEFAULT_RESTARTS * fit.DEFAULT_POPULATION * (fit.DEFAULT_GENERATIONS + 1) + fit.DEFAULT_POLISH_EVALUATIONS
 
 
+@pytest.mark.parametrize("popsize", [8, 15])
+def test_the_scipy_comparison_spends_its_budget_at_any_population(popsize):
+    # benchmarks/fit_restarts.py --scipy-popsize: at least the budget, at most one generation more
+    tr = {t.id: t for t in ft.load_trials()}["L-2_t2"]
+    members = popsize * 6
+    r = _bench("fit_restarts").scipy_fit(tr, 400, 0, popsize)
+    assert 400 <= r["evaluations"] < 400 + members, r["evaluations"]
+    assert np.isfinite(r["score"]) and len(r["x"]) == 6
+
+
 @pytest.mark.parametrize("trial_id", _TRIALS)
 def test_the_stored_scipy_reference_is_current(trial_id):
     import scipy
