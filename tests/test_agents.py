@@ -95,7 +95,8 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     """``ablations/ppo_v1_*.yml`` (docs/policies.md, "PPO on the mouth plant"): each is ppo.yml's
     TongueTrack-v1 entry with the HG range ``hgNN`` (0.NN; ``hg10``: 0.1), ``stdNN`` the initial
     log std (-N.N), ``lrN`` the learning rate (N e-4; none: 1e-3), ``w128`` 128-unit layers and
-    ``ns1k`` 1,000 steps per env and update (batch 500); ``linNe-M`` a learning rate decaying linearly
+    ``ns1k`` 1,000 steps per env and update (batch 500); ``wNNN`` alone NNN-unit layers at the
+    default entry; ``linNe-M`` a learning rate decaying linearly
     from N e-M; ``lookA_B_..`` the reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
     randomization (F0 ± 10 %, masses ± 5 %); ``gsde_stdNN`` gSDE at log std -N.N; ``schedAB_CD`` the
     log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``avgSS_DD`` the
@@ -149,6 +150,12 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
         if name == "ctrl2ms":  # trained at a 2 ms control step (20 substeps of 0.1 ms)
             want = dict(base, env_kwargs=dict(base["env_kwargs"], control_dt_s=0.002, physics_substeps=20))
             assert cfg == want, f.name
+            continue
+        width = re.fullmatch(r"w(\d+)", name)
+        if width:  # N-unit layers for the policy and the value function (64 in ppo.yml)
+            n = int(width[1])
+            pk = base["policy_kwargs"].replace("pi=[64, 64], vf=[64, 64]", f"pi=[{n}, {n}], vf=[{n}, {n}]")
+            assert pk != base["policy_kwargs"] and cfg == dict(base, policy_kwargs=pk), f.name
             continue
         lin = re.fullmatch(r"lin(\d)e-(\d)", name)
         if lin:  # the learning rate decays linearly from N e-M (RL Zoo's lin_ schedule)
