@@ -1,5 +1,6 @@
 # Variant of agents/configs/ppo.yml's TongueTrack-v1 entry (docs/policies.md): 32-unit layers for the
-# policy and the value function instead of 64 (measured at the ppo row's protocol: 24 trials, 600k steps, best kept).
+# policy and the value function instead of 64; measured with agents.train --timesteps 600000 on the ppo row's 24 trials,
+# best kept (docs/policies.md, "Narrower or wider networks").
 frogtongue/TongueTrack-v1:
   n_envs: 8
   n_timesteps: 300000
