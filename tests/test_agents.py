@@ -96,8 +96,8 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     TongueTrack-v1 entry with the HG range ``hgNN`` (0.NN; ``hg10``: 0.1), ``stdNN`` the initial
     log std (-N.N), ``lrN`` the learning rate (N e-4; none: 1e-3), ``w128`` 128-unit layers and
     ``ns1k`` 1,000 steps per env and update (batch 500); ``wNNN`` alone NNN-unit layers at the
-    default entry; ``linNe-M`` a learning rate decaying linearly
-    from N e-M; ``lookA_B_..`` the reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
+    default entry; ``linNe-M`` a learning rate decaying linearly from N e-M; ``lookA_B_..`` the
+    reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
     randomization (F0 ± 10 %, masses ± 5 %); ``gsde_stdNN`` gSDE at log std -N.N; ``schedAB_CD`` the
     log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``avgSS_DD`` the
     saved policy an average of the late updates (after 0.SS of the run, decay 0.DD); ``former`` the
