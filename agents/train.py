@@ -16,7 +16,7 @@ The env is the native SB3 VecEnv (:class:`frogtongue.sb3.FrogtongueSB3VecEnv`) u
 and VecNormalize; the VecNormalize statistics are saved beside the policy (``vecnormalize.pkl``
 next to ``model.zip``). Checkpoints go to ``DIR/checkpoints``, an EvalCallback on the held-out
 trials (TongueTrack) or fresh prey (PreyStrike; every ``--eval-freq`` env steps, by default a
-quarter of the run) writes ``DIR/best_model.zip`` and ``DIR/evaluations.npz``, and the best policy
+quarter of the run) writes ``DIR/evaluations.npz``, and the best policy
 with the VecNormalize statistics of its own moment as ``DIR/best/`` (a folder that
 :class:`LoadedPolicy` and ``agents.evaluate`` load; :class:`agents.callbacks.SaveBestPolicy`); logs
 are CSV (``DIR/progress.csv``) plus TensorBoard when tensorboard is installed; a progress bar is
@@ -387,7 +387,9 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         from .callbacks import SaveBestPolicy
 
         save_best = SaveBestPolicy(out_dir / BEST_DIR)
-        callbacks.append(EvalCallback(eval_env, n_eval_episodes=n_eval, best_model_save_path=str(out_dir),
+        # No best_model_save_path: SaveBestPolicy writes the best policy (with its statistics);
+        # SB3's own best_model.zip would be a second, less usable copy of it.
+        callbacks.append(EvalCallback(eval_env, n_eval_episodes=n_eval, best_model_save_path=None,
                                       log_path=str(out_dir), eval_freq=max((eval_freq or timesteps // 4) // n_envs, 1),
                                       deterministic=True, verbose=0, callback_on_new_best=save_best))
     if progress_bar is None:

@@ -404,6 +404,7 @@ def test_best_policy_is_saved_with_the_normalization_of_its_own_moment_and_repla
           eval_freq=256, checkpoints=False, progress_bar=False, n_envs=2,
           overrides=dict(n_steps=64, batch_size=64, n_epochs=2))
     best = out / BEST_DIR
+    assert not (out / "best_model.zip").exists()  # SB3's copy without its statistics is not written
     meta = json.loads((best / "train.json").read_text())
     record = meta["best"]
     ev = np.load(out / "evaluations.npz")
