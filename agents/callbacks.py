@@ -16,11 +16,11 @@ import math
 import pathlib
 from typing import Sequence
 
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from .train import set_initial_action
 
-__all__ = ["InitialAction", "LogStdSchedule", "PolicyAverage", "SaveBestPolicy"]
+__all__ = ["EvalEachTrial", "InitialAction", "LogStdSchedule", "PolicyAverage", "SaveBestPolicy"]
 
 
 def _progress(model) -> float:
@@ -167,3 +167,32 @@ class SaveBestPolicy(BaseCallback):
             norm.save(str(self.folder / "vecnormalize.pkl"))
         self.history.append((int(self.model.num_timesteps), float(self.parent.best_mean_reward)))
         return True
+
+
+class EvalEachTrial(EvalCallback):
+    """SB3's ``EvalCallback`` on a tracking env of one env per trial: every evaluation plays each of
+    ``trial_ids`` exactly once, env i trial i, all in one batch.
+
+    A plain ``EvalCallback`` on a one-env TongueTrack draws the trial of each evaluation episode at
+    random (with replacement: 24 episodes on 24 trials leave about a third of them out, and other
+    ones at every evaluation). Here the evaluation is the same set every time. ``eval_env`` is the
+    eval VecEnv (VecNormalize/VecMonitor/... over a :class:`frogtongue.sb3.FrogtongueSB3VecEnv` of
+    ``len(trial_ids)`` envs); before each evaluation the trials are set as the innermost env's
+    reset options (``{"trial": id}``), which SB3's ``evaluate_policy`` applies at its reset.
+    """
+
+    def __init__(self, eval_env, trial_ids: Sequence[str], **kwargs) -> None:
+        trial_ids = list(trial_ids)
+        if eval_env.num_envs != len(trial_ids):
+            raise ValueError(f"EvalEachTrial: {len(trial_ids)} trials need as many envs, got {eval_env.num_envs}")
+        super().__init__(eval_env, n_eval_episodes=len(trial_ids), **kwargs)
+        self.trial_ids = trial_ids
+        inner = eval_env
+        while hasattr(inner, "venv"):
+            inner = inner.venv
+        self._inner = inner
+
+    def _on_step(self) -> bool:
+        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            self._inner.set_options([{"trial": t} for t in self.trial_ids])
+        return super()._on_step()

@@ -381,17 +381,22 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
                                             save_path=str(out_dir / "checkpoints"), name_prefix=algo,
                                             save_vecnormalize=normalize))
     if eval_freq != 0:
-        eval_env = make_venv(env_id, 1, seed + 10_000, eval_trials, normalize, training=False, extra_kwargs=extra,
-                             num_threads=1, residual=res_eval)
-        n_eval = len(eval_trials) if eval_trials else 5
-        from .callbacks import SaveBestPolicy
+        from .callbacks import EvalEachTrial, SaveBestPolicy
 
         save_best = SaveBestPolicy(out_dir / BEST_DIR)
         # No best_model_save_path: SaveBestPolicy writes the best policy (with its statistics);
         # SB3's own best_model.zip would be a second, less usable copy of it.
-        callbacks.append(EvalCallback(eval_env, n_eval_episodes=n_eval, best_model_save_path=None,
-                                      log_path=str(out_dir), eval_freq=max((eval_freq or timesteps // 4) // n_envs, 1),
-                                      deterministic=True, verbose=0, callback_on_new_best=save_best))
+        eval_kw = dict(best_model_save_path=None, log_path=str(out_dir), deterministic=True, verbose=0,
+                       eval_freq=max((eval_freq or timesteps // 4) // n_envs, 1), callback_on_new_best=save_best)
+        if eval_trials:  # tracking: one env per eval trial, each played once per evaluation
+            eval_trials = list(dict.fromkeys(eval_trials))
+            eval_env = make_venv(env_id, len(eval_trials), seed + 10_000, eval_trials, normalize, training=False,
+                                 extra_kwargs=extra, num_threads=1, residual=res_eval)
+            callbacks.append(EvalEachTrial(eval_env, eval_trials, **eval_kw))
+        else:  # fresh prey: 5 episodes on one env
+            eval_env = make_venv(env_id, 1, seed + 10_000, None, normalize, training=False, extra_kwargs=extra,
+                                 num_threads=1, residual=res_eval)
+            callbacks.append(EvalCallback(eval_env, n_eval_episodes=5, **eval_kw))
     if progress_bar is None:
         progress_bar = bool(importlib.util.find_spec("tqdm") and importlib.util.find_spec("rich"))
     if callbacks and normalize and eval_freq != 0:

@@ -392,6 +392,29 @@ def test_checkpoint_selection_scores_every_checkpoint_and_picks_by_training_retu
     assert float(rows[-1][3]) == pytest.approx(want, abs=0.05)
 
 
+def test_every_evaluation_plays_each_eval_trial_once_in_order(tmp_path):
+    """The EvalCallback of a tracking run (agents.callbacks.EvalEachTrial) plays each eval trial
+    exactly once per evaluation, env i trial i: the evaluation that kept DIR/best scored, trial by
+    trial, what that policy replays on each (a plain one-env EvalCallback draws the trial of each
+    episode at random, with replacement)."""
+    from agents.train import BEST_DIR
+
+    out = tmp_path / "run"
+    ids = ["L-1_t3", "L-2_t3", "L-3_t3", "L-1_t1"]
+    train("ppo", timesteps=1024, seed=0, out=str(out), train_trials=["L-1_t3"], eval_trials=ids,
+          eval_freq=256, checkpoints=False, progress_bar=False, n_envs=2,
+          overrides=dict(n_steps=64, batch_size=64, n_epochs=2))
+    ev = np.load(out / "evaluations.npz")
+    assert ev["results"].shape[1] == len(ids)
+    k = int(np.argmax(ev["results"].mean(axis=1)))
+    record = json.loads((out / BEST_DIR / "train.json").read_text())["best"]
+    assert record["timesteps"] == int(ev["timesteps"][k]) and record["eval_trials"] == ids
+    policy = LoadedPolicy(out / BEST_DIR)
+    replays = [rollout(policy, tr, seed=0)["return"] for tr in trials_by_id(ids)]
+    assert len(set(np.round(replays, 3))) == len(ids)  # the trials score apart, so the order is pinned
+    np.testing.assert_allclose(ev["results"][k], replays, rtol=1e-5, atol=1e-3)
+
+
 def test_best_policy_is_saved_with_the_normalization_of_its_own_moment_and_replays_its_eval_return(tmp_path):
     """DIR/best (agents.train.BEST_DIR): each new best of the evaluations saved with the training
     VecNormalize statistics of that moment, so the loaded folder acts as the evaluated policy did
