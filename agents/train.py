@@ -14,9 +14,10 @@ default mean 0, which is half of each muscle's excitation range and an HG strong
 the tongue flip: exploring from there PPO never finds the strike (docs/policies.md).
 The env is the native SB3 VecEnv (:class:`frogtongue.sb3.FrogtongueSB3VecEnv`) under VecMonitor
 and VecNormalize; the VecNormalize statistics are saved beside the policy (``vecnormalize.pkl``
-next to ``model.zip``). Checkpoints go to ``DIR/checkpoints``, an EvalCallback on the held-out
-trials (TongueTrack) or fresh prey (PreyStrike; every ``--eval-freq`` env steps, by default a
-quarter of the run) writes ``DIR/evaluations.npz``, and the best policy
+next to ``model.zip``). Checkpoints go to ``DIR/checkpoints``, an EvalCallback on the eval
+trials (TongueTrack, by default the held-out ones; each played once per evaluation, one env per
+trial: :class:`agents.callbacks.EvalEachTrial`) or fresh prey (PreyStrike; every ``--eval-freq``
+env steps, by default a quarter of the run) writes ``DIR/evaluations.npz``, and the best policy
 with the VecNormalize statistics of its own moment as ``DIR/best/`` (a folder that
 :class:`LoadedPolicy` and ``agents.evaluate`` load; :class:`agents.callbacks.SaveBestPolicy`); logs
 are CSV (``DIR/progress.csv``) plus TensorBoard when tensorboard is installed; a progress bar is
