@@ -389,15 +389,13 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         # SB3's own best_model.zip would be a second, less usable copy of it.
         eval_kw = dict(best_model_save_path=None, log_path=str(out_dir), deterministic=True, verbose=0,
                        eval_freq=max((eval_freq or timesteps // 4) // n_envs, 1), callback_on_new_best=save_best)
-        if eval_trials:  # tracking: one env per eval trial, each played once per evaluation
-            eval_trials = list(dict.fromkeys(eval_trials))
-            eval_env = make_venv(env_id, len(eval_trials), seed + 10_000, eval_trials, normalize, training=False,
-                                 extra_kwargs=extra, num_threads=1, residual=res_eval)
-            callbacks.append(EvalEachTrial(eval_env, eval_trials, **eval_kw))
-        else:  # fresh prey: 5 episodes on one env
-            eval_env = make_venv(env_id, 1, seed + 10_000, None, normalize, training=False, extra_kwargs=extra,
-                                 num_threads=1, residual=res_eval)
-            callbacks.append(EvalCallback(eval_env, n_eval_episodes=5, **eval_kw))
+        # Tracking: one env per eval trial, each played once per evaluation; fresh prey: 5 episodes
+        # on one env.
+        eval_trials = list(dict.fromkeys(eval_trials)) if eval_trials else None
+        eval_env = make_venv(env_id, len(eval_trials) if eval_trials else 1, seed + 10_000, eval_trials, normalize,
+                             training=False, extra_kwargs=extra, num_threads=1, residual=res_eval)
+        callbacks.append(EvalEachTrial(eval_env, eval_trials, **eval_kw) if eval_trials
+                         else EvalCallback(eval_env, n_eval_episodes=5, **eval_kw))
     if progress_bar is None:
         progress_bar = bool(importlib.util.find_spec("tqdm") and importlib.util.find_spec("rich"))
     if callbacks and normalize and eval_freq != 0:
