@@ -563,15 +563,21 @@ def main(argv=None) -> int:
     p.add_argument("--eval-trials", default=",".join(EVAL_TRIALS))
     p.add_argument("--eval-freq", type=int, default=None,
                    help="env steps between evaluations on the eval trials (default: a quarter of the run; 0: none)")
+    p.add_argument("--num-threads", type=int, default=None,
+                   help="threads of the native env batch (default: all cores; the result does not depend on it). "
+                        "Runs side by side: give each a share of the cores")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     if a.eval_freq is not None and a.eval_freq < 0:
         p.error(f"--eval-freq: must be >= 0, got {a.eval_freq}")
+    if a.num_threads is not None and a.num_threads < 1:
+        p.error(f"--num-threads: must be >= 1, got {a.num_threads}")
     out = a.out or os.path.join("out", "train", f"{a.algo}_{a.env.split('/')[-1]}_s{a.seed}")
     info = train(a.algo, a.env, timesteps=a.timesteps, seed=a.seed, out=out, config=a.config, n_envs=a.n_envs,
                  train_trials=[t for t in a.train_trials.split(",") if t],
                  eval_trials=[t for t in a.eval_trials.split(",") if t],
-                 eval_freq=a.eval_freq, progress_bar=False if a.no_progress else None, verbose=0)
+                 eval_freq=a.eval_freq, progress_bar=False if a.no_progress else None, verbose=0,
+                 num_threads=a.num_threads)
     print(json.dumps(info, indent=2))
     return 0
 

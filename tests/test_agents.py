@@ -343,6 +343,21 @@ def test_policy_average_saves_the_moving_average_of_the_late_updates(tmp_path, m
         {"agents.callbacks.PolicyAverage": {"start": 0.5, "decay": 0.9}}]
 
 
+def test_train_cli_gives_the_native_batch_the_threads_it_is_told_and_refuses_fewer_than_one(monkeypatch, capsys):
+    import agents.train as train_mod
+
+    seen = {}
+    monkeypatch.setattr(train_mod, "train", lambda *a, **k: seen.update(k) or {"out": "x"})
+    assert train_mod.main(["--num-threads", "1", "--timesteps", "10", "--no-progress"]) == 0
+    assert seen["num_threads"] == 1
+    seen.clear()
+    assert train_mod.main(["--timesteps", "10", "--no-progress"]) == 0
+    assert seen["num_threads"] is None  # all cores, as before
+    with pytest.raises(SystemExit):
+        train_mod.main(["--num-threads", "0"])
+    assert "--num-threads: must be >= 1, got 0" in capsys.readouterr().err
+
+
 def test_later_trials_of_shipped_individuals_are_synthesized_by_the_sets_own_generator():
     """``trials_by_id`` (``--train-trials``): shipped ids load, ``L-2_t4`` (past L-2's shipped
     t1..t3) is the set's generator's trial 4 (same seed and version: v2 for -v1, v1 for -v0), and
