@@ -62,7 +62,7 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from frogtongue.fit import DEFAULT_GENERATIONS, DEFAULT_POLISH_EVALUATIONS, DEFAULT_POPULATION, DEFAULT_RESTARTS
 
-from .train import (AUGMENTED_TRAIN_TRIALS, BEST_DIR, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train,
+from .train import (BEST_DIR, COVERAGE_TRAIN_TRIALS, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train,
                     trials_by_id)
 
 CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac")
@@ -72,11 +72,12 @@ CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac
 #: (agents.train.BEST_DIR). The footing of the ``openloop`` and ``trajopt`` rows, which are inverse
 #: solutions on the held-out trial too; ``ppo`` never sees it (docs/policies.md).
 PER_TRIAL = ("ppo_trial",)
-#: The ``ppo`` row's training trials (agents.train.AUGMENTED_TRAIN_TRIALS: the six of the split and 18
-#: synthesized); it is evaluated on them every ``ppo_eval_freq`` env steps and the best policy is kept
+#: The ``ppo`` row's training trials (agents.train.COVERAGE_TRAIN_TRIALS: the six of the split and 18
+#: synthesized, chosen to cover each individual's strikes, agents.coverage); it is evaluated on them
+#: every ``ppo_eval_freq`` env steps and the best policy is kept
 #: (never chosen on the held-out trials). The other learned rows train on agents.train.TRAIN_TRIALS and
 #: keep their final policy. ``--train-trials`` sets every row's.
-PPO_TRAIN_TRIALS = AUGMENTED_TRAIN_TRIALS
+PPO_TRAIN_TRIALS = COVERAGE_TRAIN_TRIALS
 #: The rows of the PreyCapture-v0 block (fresh prey per episode; no reference trial, so no open-loop fit).
 #: SAC is not among the defaults (it does not learn TongueTrack at the main job's budget, docs/policies.md,
 #: and the block would double the main job's training time); ``--prey-controllers random,zero,ppo,sac``.
@@ -820,7 +821,7 @@ def main(argv=None) -> int:
     p.add_argument("--train-trials", default=None,
                    help="every tracking policy's training trials (comma-separated; later trials of a shipped "
                         "individual, e.g. L-1_t4, are synthesized by the set's generator; default: ppo on the 24 "
-                        f"of agents.train.AUGMENTED_TRAIN_TRIALS, the others on {','.join(TRAIN_TRIALS)})")
+                        f"of agents.train.COVERAGE_TRAIN_TRIALS, the others on {','.join(TRAIN_TRIALS)})")
     p.add_argument("--controllers", default=",".join(CONTROLLERS))
     p.add_argument("--prey-controllers", default=None,
                    help=f"rows of the {PREY} block (default: those of --controllers it has, of {PREY_CONTROLLERS}; "
