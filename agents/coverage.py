@@ -63,7 +63,7 @@ def coverage_trials(start: Sequence[str], pool: Iterable[int] = range(4, 61), pe
     then the trials ``{individual}_t{j}`` (j in ``pool``, made by the set's generator,
     :func:`agents.train.trials_by_id`) by :func:`farthest_point_order`. Ordered trial by trial as
     the row's sets are: ``start`` as given, then the k-th pick of each individual in turn."""
-    from .train import trials_by_id
+    from .train import EVAL_TRIALS, trials_by_id
 
     inds: dict = {}
     for tid in start:
@@ -71,8 +71,6 @@ def coverage_trials(start: Sequence[str], pool: Iterable[int] = range(4, 61), pe
         if not sep:
             raise ValueError(f"start: trial ids like 'L-1_t1', got {tid!r}")
         inds.setdefault(ind, []).append(tid)
-    from .train import EVAL_TRIALS
-
     pool = list(pool)
     picks = {}
     for ind, own in inds.items():
