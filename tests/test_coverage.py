@@ -9,7 +9,8 @@ import pytest
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from agents.coverage import coverage_trials, farthest_point_order, strike_features  # noqa: E402
-from agents.train import COVERAGE_TRAIN_TRIALS, EVAL_TRIALS, TRAIN_TRIALS, trials_by_id  # noqa: E402
+from agents.train import (AUGMENTED_TRAIN_TRIALS, COVERAGE_TRAIN_TRIALS, EVAL_TRIALS, TRAIN_TRIALS,  # noqa: E402
+                          trials_by_id)
 
 
 def test_farthest_point_order_adds_the_point_farthest_from_all_chosen_each_time():
@@ -50,7 +51,7 @@ def test_coverage_train_trials_is_what_the_selection_gives_and_spans_its_individ
     assert mine == tuple(t for t in c if t.startswith("L-1_"))
     # The picks reach the pool's extremes of tongue depth: the deepest of the 59 draws is chosen,
     # and they span at least 80 % of the pool's range of every feature, more than the next draws
-    # (t4-t9, the former set) do.
+    # (t4-t9, the former set, AUGMENTED_TRAIN_TRIALS) do.
     pool = ["L-1_t1", "L-1_t2"] + [f"L-1_t{j}" for j in range(4, 61)]
     f = np.array([strike_features(t) for t in trials_by_id(pool)])
 
@@ -59,5 +60,5 @@ def test_coverage_train_trials_is_what_the_selection_gives_and_spans_its_individ
         return (f[k].max(0) - f[k].min(0)) / (f.max(0) - f.min(0))
 
     assert pool[int(np.argmin(f[:, 2]))] in mine
-    former = ["L-1_t1", "L-1_t2"] + [f"L-1_t{j}" for j in range(4, 10)]
+    former = [t for t in AUGMENTED_TRAIN_TRIALS if t.startswith("L-1_")]  # t1, t2, t4-t9
     assert np.all(span(mine) >= 0.8) and np.all(span(mine) >= span(former)), (span(mine), span(former))
