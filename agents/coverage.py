@@ -81,6 +81,5 @@ def coverage_trials(start: Sequence[str], pool: Iterable[int] = range(4, 61), pe
         feats = np.array([strike_features(t) for t in trials_by_id(ids, env_id)])
         order = farthest_point_order(feats, range(len(own)), per_individual)
         picks[ind] = [ids[i] for i in order[len(own):]]
-    rest = [picks[ind][k] for k in range(per_individual - min(len(v) for v in inds.values()))
-            for ind in inds if k < len(picks[ind])]
-    return tuple(start) + tuple(rest)
+    rounds = max(len(p) for p in picks.values())
+    return tuple(start) + tuple(p[k] for k in range(rounds) for p in picks.values() if k < len(p))
