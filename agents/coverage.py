@@ -10,16 +10,21 @@ trial farthest (Euclidean, in z-scored :func:`strike_features`) from every trial
 until the set has ``per_individual`` trials (greedy farthest-point sampling, Gonzalez 1985,
 Theor. Comput. Sci. 38). The held-out trials are never in the pool. ``agents.train.COVERAGE_TRAIN_TRIALS``
 is its result at the defaults (docs/policies.md, "Training trials that cover the strikes").
+:func:`whole_strike_features` adds the way back (when the tongue is back and the mouth closing), where
+the runs that lose a held-out strike lose it (:mod:`agents.diagnose`);
+``agents.train.WHOLE_STRIKE_TRAIN_TRIALS`` is the selection on them (docs/policies.md, "Covering the way back").
 """
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 #: What :func:`strike_features` returns, in order.
 FEATURES = ("peak_gape_rad", "tongue_tip_max_x_m", "tongue_tip_min_y_m", "time_of_tongue_tip_max_x_s")
+#: What :func:`whole_strike_features` adds to them, in order.
+RETURN_FEATURES = ("time_tongue_back_s", "time_mouth_closed_s")
 
 
 def strike_features(trial) -> np.ndarray:
@@ -30,6 +35,26 @@ def strike_features(trial) -> np.ndarray:
     t = np.asarray(trial.time_s, dtype=float)
     k = int(np.nanargmax(tip[:, 0]))
     return np.array([np.nanmax(gape), tip[k, 0], np.nanmin(tip[:, 1]), t[k]])
+
+
+def whole_strike_features(trial) -> np.ndarray:
+    """:func:`strike_features` and the way back (:data:`RETURN_FEATURES`): the first frame, after
+    the tongue tip's peak excursion from where it starts, at which it is back within half of it,
+    and the first, after the peak gape, at which the gape is below half of it (frames with gaps
+    skipped; the trial's end when it never is)."""
+    t = np.asarray(trial.time_s, dtype=float)
+    gape = np.asarray(trial.gape_rad, dtype=float)
+    tip = np.asarray(trial.tongue_tip_xy_m, dtype=float)
+    ok = np.isfinite(gape) & np.all(np.isfinite(tip), axis=1)
+    t, gape, tip = t[ok], gape[ok], tip[ok]
+    exc = np.hypot(tip[:, 0] - tip[0, 0], tip[:, 1] - tip[0, 1])
+
+    def first_below_half(v):
+        k = int(np.argmax(v))
+        below = np.flatnonzero(v[k:] < 0.5 * v[k])
+        return t[k + below[0]] if len(below) else t[-1]
+
+    return np.concatenate([strike_features(trial), [first_below_half(exc), first_below_half(gape)]])
 
 
 def farthest_point_order(features: np.ndarray, start: Sequence[int], n: int) -> list:
@@ -58,11 +83,13 @@ def farthest_point_order(features: np.ndarray, start: Sequence[int], n: int) -> 
 
 
 def coverage_trials(start: Sequence[str], pool: Iterable[int] = range(4, 61), per_individual: int = 8,
-                    env_id: str = "frogtongue/TongueTrack-v1") -> tuple:
+                    env_id: str = "frogtongue/TongueTrack-v1", features: Callable = strike_features) -> tuple:
     """Per individual of ``start``'s trials, ``per_individual`` trial ids: its trials in ``start``,
     then the trials ``{individual}_t{j}`` (j in ``pool``, made by the set's generator,
-    :func:`agents.train.trials_by_id`) by :func:`farthest_point_order`. Ordered trial by trial as
-    the row's sets are: ``start`` as given, then the k-th pick of each individual in turn."""
+    :func:`agents.train.trials_by_id`) by :func:`farthest_point_order` on ``features`` (a trial's
+    feature vector: :func:`strike_features`, or :func:`whole_strike_features` to cover the way
+    back too). Ordered trial by trial as the row's sets are: ``start`` as given, then the k-th pick
+    of each individual in turn."""
     from .train import EVAL_TRIALS, trials_by_id
 
     inds: dict = {}
@@ -78,7 +105,7 @@ def coverage_trials(start: Sequence[str], pool: Iterable[int] = range(4, 61), pe
         held = sorted(set(ids) & set(EVAL_TRIALS))
         if held:
             raise ValueError(f"pool/start: {held} are held out (agents.train.EVAL_TRIALS) and may not train")
-        feats = np.array([strike_features(t) for t in trials_by_id(ids, env_id)])
+        feats = np.array([features(t) for t in trials_by_id(ids, env_id)])
         order = farthest_point_order(feats, range(len(own)), per_individual)
         picks[ind] = [ids[i] for i in order[len(own):]]
     rounds = max(len(p) for p in picks.values())

@@ -61,6 +61,13 @@ AUGMENTED_TRAIN_TRIALS = TRAIN_TRIALS + tuple(f"L-{i}_t{j}" for j in range(4, 10
 COVERAGE_TRAIN_TRIALS = TRAIN_TRIALS + (
     "L-1_t50", "L-2_t20", "L-3_t55", "L-1_t16", "L-2_t55", "L-3_t38", "L-1_t17", "L-2_t53", "L-3_t47",
     "L-1_t4", "L-2_t18", "L-3_t26", "L-1_t19", "L-2_t46", "L-3_t43", "L-1_t54", "L-2_t59", "L-3_t41")
+#: The same selection on the whole strike, the way back included
+#: (:func:`agents.coverage.coverage_trials` with ``features=agents.coverage.whole_strike_features``: also
+#: when the tongue tip is back within half its excursion and when the mouth has half closed; checked by
+#: tests/test_coverage.py), trial by trial: 24 trials (docs/policies.md, "Covering the way back").
+WHOLE_STRIKE_TRAIN_TRIALS = TRAIN_TRIALS + (
+    "L-1_t50", "L-2_t20", "L-3_t55", "L-1_t49", "L-2_t53", "L-3_t24", "L-1_t38", "L-2_t33", "L-3_t20",
+    "L-1_t17", "L-2_t15", "L-3_t7", "L-1_t41", "L-2_t43", "L-3_t50", "L-1_t53", "L-2_t11", "L-3_t51")
 ALGOS = ("ppo", "sac", "tqc", "crossq")
 #: Off-policy algorithms with a tanh-squashed Gaussian actor (SAC and its sb3-contrib relatives).
 SAC_LIKE = ("sac", "tqc", "crossq")

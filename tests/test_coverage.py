@@ -62,3 +62,34 @@ def test_coverage_train_trials_is_what_the_selection_gives_and_spans_its_individ
     assert pool[int(np.argmin(f[:, 2]))] in mine
     former = [t for t in AUGMENTED_TRAIN_TRIALS if t.startswith("L-1_")]  # t1, t2, t4-t9
     assert np.all(span(mine) >= 0.8) and np.all(span(mine) >= span(former)), (span(mine), span(former))
+
+
+def test_whole_strike_features_time_the_tongues_return_and_the_mouths_closing():
+    from types import SimpleNamespace
+
+    from agents.coverage import FEATURES, RETURN_FEATURES, whole_strike_features
+
+    t = np.arange(8) * 0.01
+    # Out to 10 mm at 30 ms, back within half of it (below 5 mm) first at 50 ms; a gap at 40 ms.
+    x = np.array([0.0, 4.0, 8.0, 10.0, np.nan, 4.0, 1.0, 0.0]) * 1e-3
+    gape = np.array([0.0, 0.4, 0.8, 0.6, 0.5, 0.3, 0.1, 0.0])  # peak at 20 ms, below 0.4 first at 50 ms
+    tr = SimpleNamespace(time_s=t, gape_rad=gape, tongue_tip_xy_m=np.column_stack([x, np.zeros(8)]))
+    f = whole_strike_features(tr)
+    assert len(f) == len(FEATURES) + len(RETURN_FEATURES)
+    assert np.array_equal(f[:4], strike_features(tr))
+    assert f[4] == pytest.approx(0.05) and f[5] == pytest.approx(0.05)
+    # A tongue that never comes back: its return is timed at the trial's end.
+    tr.tongue_tip_xy_m[5:, 0] = 9e-3
+    assert whole_strike_features(tr)[4] == pytest.approx(0.07)
+
+
+def test_whole_strike_train_trials_is_what_the_selection_on_the_whole_strike_gives():
+    from agents.coverage import whole_strike_features
+    from agents.train import WHOLE_STRIKE_TRAIN_TRIALS
+
+    w = WHOLE_STRIKE_TRAIN_TRIALS
+    assert len(w) == len(set(w)) == 24 and w[:6] == TRAIN_TRIALS and not set(w) & set(EVAL_TRIALS)
+    assert [t.split("_")[0] for t in w[6:]] == ["L-1", "L-2", "L-3"] * 6
+    mine = coverage_trials(("L-1_t1", "L-1_t2"), features=whole_strike_features)
+    assert mine == tuple(t for t in w if t.startswith("L-1_"))
+    assert mine != tuple(t for t in COVERAGE_TRAIN_TRIALS if t.startswith("L-1_"))  # the way back changes the picks
