@@ -62,8 +62,8 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from frogtongue.fit import DEFAULT_GENERATIONS, DEFAULT_POLISH_EVALUATIONS, DEFAULT_POPULATION, DEFAULT_RESTARTS
 
-from .train import (BEST_DIR, COVERAGE_TRAIN_TRIALS, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, LoadedPolicy, train,
-                    trials_by_id)
+from .train import (BEST_DIR, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, WHOLE_STRIKE_TRAIN_TRIALS, LoadedPolicy,
+                    train, trials_by_id)
 
 CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac")
 #: PPO trained on each held-out trial itself: the ``ppo`` entry of agents/configs/ppo.yml with its
@@ -72,12 +72,12 @@ CONTROLLERS = ("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac
 #: (agents.train.BEST_DIR). The footing of the ``openloop`` and ``trajopt`` rows, which are inverse
 #: solutions on the held-out trial too; ``ppo`` never sees it (docs/policies.md).
 PER_TRIAL = ("ppo_trial",)
-#: The ``ppo`` row's training trials (agents.train.COVERAGE_TRAIN_TRIALS: the six of the split and 18
-#: synthesized, chosen to cover each individual's strikes, agents.coverage); it is evaluated on them
-#: every ``ppo_eval_freq`` env steps and the best policy is kept
+#: The ``ppo`` row's training trials (agents.train.WHOLE_STRIKE_TRAIN_TRIALS: the six of the split and 18
+#: synthesized, chosen to cover each individual's strikes, the way back included, agents.coverage); it is
+#: evaluated on them every ``ppo_eval_freq`` env steps and the best policy is kept
 #: (never chosen on the held-out trials). The other learned rows train on agents.train.TRAIN_TRIALS and
 #: keep their final policy. ``--train-trials`` sets every row's.
-PPO_TRAIN_TRIALS = COVERAGE_TRAIN_TRIALS
+PPO_TRAIN_TRIALS = WHOLE_STRIKE_TRAIN_TRIALS
 #: The rows of the PreyCapture-v0 block (fresh prey per episode; no reference trial, so no open-loop fit).
 #: SAC is not among the defaults (it does not learn TongueTrack at the main job's budget, docs/policies.md,
 #: and the block would double the main job's training time); ``--prey-controllers random,zero,ppo,sac``.
@@ -103,7 +103,7 @@ FIELDS = ["controller", "trial", "seed", "return"] + [f"r2_{k}" for k in SERIES]
     + ["rmse_tongue_mm", "effort", "success", "penetration_mm", "norm_return"]
 BUDGETS = {
     # The open-loop fit: `frogtongue fit`'s own defaults (frogtongue.fit.DEFAULT_*).
-    "default": {"ppo_steps": 600_000, "ppo_eval_freq": 25_000, "ppo_trial_steps": 600_000,
+    "default": {"ppo_steps": 1_200_000, "ppo_eval_freq": 25_000, "ppo_trial_steps": 600_000,
                 "ppo_trial_eval_freq": 10_000, "sac_steps": 100_000, "fit_population": DEFAULT_POPULATION,
                 "fit_generations": DEFAULT_GENERATIONS, "fit_restarts": DEFAULT_RESTARTS,
                 "fit_polish": DEFAULT_POLISH_EVALUATIONS, "trajopt_knots": 8, "trajopt_population": 16,
@@ -821,7 +821,7 @@ def main(argv=None) -> int:
     p.add_argument("--train-trials", default=None,
                    help="every tracking policy's training trials (comma-separated; later trials of a shipped "
                         "individual, e.g. L-1_t4, are synthesized by the set's generator; default: ppo on the 24 "
-                        f"of agents.train.COVERAGE_TRAIN_TRIALS, the others on {','.join(TRAIN_TRIALS)})")
+                        f"of agents.train.WHOLE_STRIKE_TRAIN_TRIALS, the others on {','.join(TRAIN_TRIALS)})")
     p.add_argument("--controllers", default=",".join(CONTROLLERS))
     p.add_argument("--prey-controllers", default=None,
                    help=f"rows of the {PREY} block (default: those of --controllers it has, of {PREY_CONTROLLERS}; "

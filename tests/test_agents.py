@@ -515,12 +515,13 @@ def test_compare_quick_writes_every_artifact(tmp_path):
         assert meta["train_trials"] == meta["eval_trials"] == [r["trial"]] and meta["seed"] == int(r["seed"])
         assert float(r["return"]) == pytest.approx(meta["best"]["eval_return"], rel=1e-5, abs=1e-3)
     assert "ppo_trial: PPO 2000 env steps on each held-out trial itself" in (out / "table.md").read_text()
-    # the ppo row trains on the 24 coverage trials and is the best of its evaluations on them (best/), never
-    # chosen on the held-out trials; sac keeps its final policy (its evaluations were on the held-out trials)
+    # the ppo row trains on the 24 whole-strike coverage trials and is the best of its evaluations on them
+    # (best/), never chosen on the held-out trials; sac keeps its final policy (its evaluations were on the
+    # held-out trials)
     from agents.compare import PPO_TRAIN_TRIALS, kept_policy_source
-    from agents.train import COVERAGE_TRAIN_TRIALS, EVAL_TRIALS, TRAIN_TRIALS
+    from agents.train import EVAL_TRIALS, TRAIN_TRIALS, WHOLE_STRIKE_TRAIN_TRIALS
 
-    assert PPO_TRAIN_TRIALS == COVERAGE_TRAIN_TRIALS and len(set(PPO_TRAIN_TRIALS)) == 24
+    assert PPO_TRAIN_TRIALS == WHOLE_STRIKE_TRAIN_TRIALS and len(set(PPO_TRAIN_TRIALS)) == 24
     assert set(TRAIN_TRIALS) < set(PPO_TRAIN_TRIALS) and not set(EVAL_TRIALS) & set(PPO_TRAIN_TRIALS)
     for s in (0, 1):
         ppo_dir, sac_dir = out / "policies" / f"ppo_s{s}", out / "policies" / f"sac_s{s}"
@@ -531,7 +532,7 @@ def test_compare_quick_writes_every_artifact(tmp_path):
         assert (sac_dir / "best").is_dir() and kept_policy_source(sac_dir) == sac_dir
         assert json.loads((sac_dir / "train.json").read_text())["train_trials"] == list(TRAIN_TRIALS)
     assert data["settings"]["train_trials"] == {"ppo": list(PPO_TRAIN_TRIALS), "sac": list(TRAIN_TRIALS)}
-    assert ("PPO 4000 env steps per seed on 24 trials (L-1_t1 … L-3_t41), the best of evaluations on them every "
+    assert ("PPO 4000 env steps per seed on 24 trials (L-1_t1 … L-3_t51), the best of evaluations on them every "
             "2000 kept / SAC 800 env steps per seed on L-1_t1, L-1_t2") in (out / "table.md").read_text()
     assert "python -m agents.compare --quick" in (out / "command.txt").read_text()
     # trajopt is the open-loop fit plus a residual: it never returns less than the openloop row's replay

@@ -51,7 +51,7 @@ frogtongue/PreyStrike-v0:
 # constant HG offset of 0.0025 already costs 100-650 of return, so HG's range is [0, 0.04] and the
 # initial exploration noise log_std -1.5 (std 0.22 of the half-range), learning rate 5e-4: return
 # -99 over 5 seeds (300k steps on the six training trials; agents.compare's ppo row now trains
-# 600k steps on 24 trials chosen to cover the strikes and keeps its best evaluation: -32.3) where the 2001 model's settings
+# 1.2M steps on 24 trials chosen to cover the strikes, out and back, and keeps its best evaluation: -27.5) where the 2001 model's settings
 # (ablations/ppo_v1_former.yml) gave -482 on the same machine (docs/policies.md, "PPO on the
 # mouth plant: HG's range and the exploration noise"; the sweep's configs are ablations/ppo_v1_*.yml).
 # PreyCapture-v0 keeps the 2001 model's settings: a similar change (ablations/ppo_prey_hg03_std15.yml)
