@@ -56,8 +56,8 @@ AUGMENTED_TRAIN_TRIALS = TRAIN_TRIALS + tuple(f"L-{i}_t{j}" for j in range(4, 10
 #: The split's training trials and 6 more per individual chosen from its trials 4-60 (synthesized) to
 #: cover its strikes: farthest-point selection on peak gape, the tongue tip's reach, depth and timing
 #: (:func:`agents.coverage.coverage_trials` at its defaults, which tests/test_coverage.py checks), trial
-#: by trial: 24 trials, the ``ppo`` row's training set (docs/policies.md, "Training trials that cover
-#: the strikes").
+#: by trial: 24 trials, the ``ppo`` row's training set before :data:`WHOLE_STRIKE_TRAIN_TRIALS`
+#: (docs/policies.md, "Training trials that cover the strikes").
 COVERAGE_TRAIN_TRIALS = TRAIN_TRIALS + (
     "L-1_t50", "L-2_t20", "L-3_t55", "L-1_t16", "L-2_t55", "L-3_t38", "L-1_t17", "L-2_t53", "L-3_t47",
     "L-1_t4", "L-2_t18", "L-3_t26", "L-1_t19", "L-2_t46", "L-3_t43", "L-1_t54", "L-2_t59", "L-3_t41")
