@@ -34,7 +34,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-#: A run whose return is below this has lost the strike (the tracking runs score -5 to -70).
+#: A run whose return is below this has lost the strike (the other held-out runs of docs/policies.md score -5 to -96).
 LOST_RETURN = -100.0
 #: The flip is missed when the mean tongue-tip error up to the reference's peak excursion exceeds this (m).
 FLIP_MISSED_MIN_OUTWARD_ERROR_M = 0.0035
