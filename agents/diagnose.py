@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import pathlib
 import sys
 from typing import Optional, Sequence
 
@@ -91,15 +90,15 @@ def diagnose(folder, trials: Sequence[str], seed: int = 0) -> list:
     from .compare import rollout
     from .train import LoadedPolicy, is_tracking, trials_by_id
 
-    meta = json.loads((pathlib.Path(folder) / "train.json").read_text(encoding="utf-8"))
-    if not is_tracking(meta["env"]):
-        raise ValueError(f"{folder}: a policy for {meta['env']}, not a tracking env")
-    if meta.get("residual"):
+    policy = LoadedPolicy(folder)  # reads train.json: the env id, the algorithm, residual settings
+    env_id = policy.env_id
+    if not env_id or not is_tracking(env_id):
+        raise ValueError(f"{folder}: a policy for {env_id}, not a tracking env")
+    if policy.residual:
         raise ValueError(f"{folder}: a residual policy (agents.residual); diagnose plays plain policies")
-    policy = LoadedPolicy(folder, meta.get("algo"))
     rows = []
-    for tr in trials_by_id(list(trials), meta["env"]):
-        ro = rollout(policy, tr, seed=seed, env_id=meta["env"])
+    for tr in trials_by_id(list(trials), env_id):
+        ro = rollout(policy, tr, seed=seed, env_id=env_id)
         rows.append({"policy": str(folder), "trial": tr.id, "return": float(ro["return"]), **strike_outcome(ro, tr)})
     return rows
 
