@@ -143,6 +143,8 @@ def test_jaw_torque_alone_accelerates_like_m_inverse(plant):
         lambda p: p.simulate(float("nan")),
         lambda p: p.simulate(-0.1),
         lambda p: p.simulate(0.1, dt_s=0.0),
+        lambda p: p.simulate(0.1, dt_s=1e-300),  # 1e299 steps: refused at once, not run for ever
+        lambda p: p.simulate(0.1, output_rate_hz=1e12),
         lambda p: p.simulate(0.1, output_rate_hz=0.0),
         lambda p: p.simulate(0.1, integrator="euler"),
         lambda p: p.simulate(0.1, excitation={"gg": np.array([0.1, np.nan])}, excitation_rate_hz=1000.0),

@@ -46,6 +46,10 @@ pub struct SimOptions {
 impl SimOptions {
     pub const DEFAULT_OUTPUT_RATE_HZ: f64 = 120.0;
     pub const DEFAULT_MAX_SPEED_RAD_S: f64 = 1e5;
+    /// The most RK4 steps (`duration_s / dt_s`) or output samples one rollout may ask for, and
+    /// the most Dormand–Prince step attempts it may take: a step far too small for the
+    /// duration is refused at once instead of running for hours.
+    pub const MAX_STEPS: f64 = 5e7;
 
     pub fn new(start_time_s: f64, duration_s: f64) -> Self {
         Self {
@@ -74,6 +78,17 @@ impl SimOptions {
         match self.integrator {
             Integrator::Rk4 { dt_s } => {
                 pos("dt_s", dt_s)?;
+                let n_steps = self.duration_s / dt_s;
+                if n_steps > Self::MAX_STEPS {
+                    return Err(InputError::new(
+                        "dt_s",
+                        format!(
+                            "{dt_s} s takes {n_steps:.3e} steps over {} s, more than {:.0e}",
+                            self.duration_s,
+                            Self::MAX_STEPS
+                        ),
+                    ));
+                }
                 if dt_s > self.duration_s {
                     return Err(InputError::new(
                         "dt_s",
@@ -90,7 +105,7 @@ impl SimOptions {
             }
         }
         let n_out = (self.duration_s * self.output_rate_hz).floor();
-        if n_out > 5e7 {
+        if n_out > Self::MAX_STEPS {
             return Err(InputError::new("output_rate_hz", format!("{n_out} output samples is too many")));
         }
         Ok(())
@@ -217,7 +232,7 @@ pub fn simulate<I: Inputs + ?Sized>(
                 let t_last = if ends_on_jump { target.next_down() } else { t + h_try };
                 let att = dp.attempt(model, inputs, &mut s, t, h_try, t_last, &y, &f, &mut y_new, &mut f_new);
                 steps += 1;
-                if steps > 50_000_000 {
+                if steps as f64 > SimOptions::MAX_STEPS {
                     return Err(SimulationError::StepSizeUnderflow { time_s: t, step_s: h_try, state: y.clone() });
                 }
                 if !att.accepted {
@@ -338,6 +353,26 @@ mod tests {
         assert_eq!(traj.row(&traj.q, last), &y[..4]);
         assert_eq!(traj.row(&traj.u, last), &y[4..8]);
         assert_eq!(traj.row(&traj.activation, last), &y[8..]);
+    }
+
+    #[test]
+    fn a_step_far_too_small_for_the_duration_is_refused_at_once() {
+        let model = Model::preset("litoria-caerulea").unwrap();
+        let mut opts = SimOptions::new(0.0, 2e-3);
+        for dt_s in [f64::MIN_POSITIVE, 1e-12, 2e-3 / 6e7] {
+            opts.integrator = Integrator::rk4(dt_s);
+            let err = simulate(&model, &mut OpenLoop::silent(2), &model.initial_state(), &opts).unwrap_err();
+            match err {
+                SimulationError::Input(e) => {
+                    assert_eq!(e.argument, "dt_s");
+                    assert!(e.to_string().contains("steps over"), "{e}");
+                }
+                other => panic!("expected an input error, got {other:?}"),
+            }
+        }
+        // at the cap itself the run is allowed (checked on validation only: 5e7 steps is long)
+        opts.integrator = Integrator::rk4(2e-3 / 5e7);
+        assert!(opts.validate().is_ok());
     }
 
     #[test]

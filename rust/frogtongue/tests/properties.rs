@@ -214,8 +214,23 @@ proptest! {
         // simulate with arbitrary state, start time and options (durations kept short: a run is
         // allowed to take duration / dt steps).
         let mut opts = SimOptions::new(t, 2e-3);
-        opts.integrator = Integrator::rk4(if v[3].is_finite() && v[3].abs() >= 1e-4 { v[3].abs().min(1.0) } else { v[3] });
-        opts.output_rate_hz = v[4];
+        // The step: |v[3]| up to 1 s when it is at least 1e-4 s; a smaller positive step that
+        // the options accept (at most SimOptions::MAX_STEPS over the duration) becomes 1e-4 s, so
+        // a case never runs millions of steps of a debug build; any other value (not positive,
+        // not finite, or refused as too small) goes in as drawn.
+        let dt = v[3];
+        let dt = if dt.is_finite() && dt.abs() >= 1e-4 {
+            dt.abs().min(1.0)
+        } else if dt > 0.0 && 2e-3 / dt <= SimOptions::MAX_STEPS {
+            1e-4
+        } else {
+            dt
+        };
+        opts.integrator = Integrator::rk4(dt);
+        // The output rate likewise: one the options refuse goes in as drawn, an accepted one is
+        // kept to at most 10,000 samples over the 2 ms (5e7 would be gigabytes of trajectory).
+        let rate = v[4];
+        opts.output_rate_hz = if rate > 0.0 && 2e-3 * rate <= SimOptions::MAX_STEPS { rate.min(5e6) } else { rate };
         opts.max_speed_rad_s = v[5];
         let _ = simulate(&model, &mut inputs, &y, &opts);
         let mut opts = SimOptions::new(t, 2e-3);
