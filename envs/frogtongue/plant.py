@@ -277,9 +277,13 @@ class Plant:
         initial_state : ``None`` (preset), a flat array ``[q, u, activation]``, or a dict with
             ``q`` and optionally ``u`` and ``activation``.
         start_time_s : time of the first sample (default: the preset's ``strike.start_time_s``).
-        dt_s : physics step (RK4) or initial-step scale (dopri5).
+        dt_s : physics step (RK4) or initial-step scale (dopri5). An RK4 run of more than
+            5·10⁷ steps (``duration_s / dt_s``) is refused at once with an ``InputError`` on
+            ``dt_s``; Dormand–Prince raises ``SimulationDiverged`` (step size underflow) after as
+            many step attempts.
         integrator : ``"rk4"`` (fixed step, default) or ``"dopri5"`` (adaptive, ``rtol``/``atol``).
-        output_rate_hz : rate of the recorded samples (default 120 Hz, the paper's video rate).
+        output_rate_hz : rate of the recorded samples (default 120 Hz, the paper's video rate);
+            more than 5·10⁷ samples over the run are refused likewise.
         max_speed_rad_s : a joint rate above this counts as divergence.
 
         Raises
