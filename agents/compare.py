@@ -3,7 +3,7 @@
     python -m agents.compare [--quick] [--out DIR] [--seeds N | --seed-list 3,4] [--load DIR|pretrained] [--jobs J]
         [--ppo-steps N] [--ppo-eval-freq N] [--ppo-trial-steps N] [--sac-steps N] [--ppo-config FILE]
         [--sac-config FILE] [--train-trials a,b] [--controllers a,b] [--prey-controllers a,b]
-        [--prey-ppo-steps N] [--prey-episodes N] [--fit-cache DIR]
+        [--prey-ppo-steps N] [--prey-episodes N] [--fresh-trials N] [--fit-cache DIR]
 
 Task: ``frogtongue/TongueTrack-v1`` (:data:`agents.train.TRACK`, the plant with a mouth) on the
 mouth plant's reference set, then a ``frogtongue/PreyCapture-v0`` block (:data:`agents.train.PREY`,
@@ -25,6 +25,14 @@ and ``trajopt``, :data:`PER_TRIAL`); on request ``tqc`` and ``crossq`` (sb3-cont
 shipped set: train on trials 1-2 of each individual (L-1_t1, L-1_t2, L-2_t1, L-2_t2, L-3_t1,
 L-3_t2), evaluate on the held-out trial 3 of each (L-1_t3, L-2_t3, L-3_t3).
 
+A **fresh-draw block** beside the table plays the controllers that need no solve on the trial
+itself (``random``, ``zero`` and the learned rows, :func:`fresh_controllers`) on trials none of
+them trained on or was chosen with: ``fresh_trials`` more trials of each held-out trial's
+individual, numbered from :data:`FRESH_FIRST` (past every pool a training set is drawn from), made
+by the reference set's own generator. Three held-out trials are few; its 150 (by default) say how
+the rows carry over to the typical strike, and how often a run loses it (``lost``: a return below
+:data:`agents.diagnose.LOST_RETURN`).
+
 Metrics per controller × trial × seed: episode return (default weights), r² and RMSE of the five
 series against the *observed* trial at its frame times (:mod:`frogtongue.metrics`), tongue-tip
 RMSE (Euclidean, mm), muscle effort (mean over steps of e_GG² + e_HG²), success (tongue-tip RMSE
@@ -34,8 +42,8 @@ the seeds of the per-seed mean over trials); :mod:`agents.stats` adds rliable's 
 stratified-bootstrap CIs and a performance profile, :mod:`agents.excitations` the learned
 bursts' timing against the fitted EMG.
 
-Writes into DIR: ``results.csv``, ``prey_results.csv``, ``excitations.csv``, ``results.json``,
-``table.md``, ``paths.png``, ``excitations.png``, ``excitation_timing.png``,
+Writes into DIR: ``results.csv``, ``fresh_results.csv``, ``prey_results.csv``, ``excitations.csv``,
+``results.json``, ``table.md``, ``paths.png``, ``excitations.png``, ``excitation_timing.png``,
 ``performance_profile.png``, ``strike_openloop.gif``, ``strike_ppo.gif``, ``command.txt`` (the
 exact command and package versions) and ``policies/{ppo,sac}_s{seed}/`` (``ppo``'s kept policy in
 its ``best/``), ``policies/ppo_trial_{trial}_s{seed}/`` (the kept policy in its ``best/``),
@@ -62,6 +70,8 @@ from typing import Optional, Sequence, Union
 import numpy as np
 from frogtongue.fit import DEFAULT_GENERATIONS, DEFAULT_POLISH_EVALUATIONS, DEFAULT_POPULATION, DEFAULT_RESTARTS
 
+from .coverage import DEFAULT_POOL
+from .diagnose import LOST_RETURN
 from .train import (BEST_DIR, EVAL_TRIALS, PREY, TRACK, TRAIN_TRIALS, WHOLE_STRIKE_TRAIN_TRIALS, LoadedPolicy,
                     train, trials_by_id)
 
@@ -89,6 +99,13 @@ PREY_ALLOWED = PREY_CONTROLLERS + ("sac",)
 OPTIONAL_CONTROLLERS = ("tqc", "crossq")
 #: The controllers trained with RL (one policy per algorithm and seed, per task).
 LEARNED = ("ppo", "sac") + OPTIONAL_CONTROLLERS
+#: The rows that solve for each trial they play (an open-loop fit, a trajectory optimization, a policy
+#: trained on it): they have no row in the fresh-draw block, whose trials would each need a solve.
+PER_TRIAL_SOLVES = ("openloop", "trajopt") + PER_TRIAL
+#: The fresh-draw block's first trial number: past agents.coverage.DEFAULT_POOL (t4-t60), which
+#: every training and selection set is drawn from (t1-t3 ship), so no row has trained on or was
+#: chosen with a fresh trial (:func:`fresh_trial_ids`; ``run`` refuses training trials among them).
+FRESH_FIRST = DEFAULT_POOL.stop
 SERIES = ("gape", "jaw_x", "jaw_y", "tongue_x", "tongue_y")
 SUCCESS_TONGUE_RMSE_M = 0.002
 #: Env arguments of a trained policy that evaluation keeps: they map actions to inputs and change no reward.
@@ -110,14 +127,15 @@ BUDGETS = {
                 "trajopt_generations": 121, "trajopt_restarts": 2, "trajopt_residual": 0.05,
                 "trajopt_init_spread": 1.0, "gif_frames": 60,
                 "prey_ppo_steps": 200_000, "prey_sac_steps": 20_000, "prey_episodes": 10, "prey_seeds": 3,
-                "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000},
+                "tqc_steps": 20_000, "crossq_steps": 20_000, "prey_tqc_steps": 20_000, "prey_crossq_steps": 20_000,
+                "fresh_trials": 50},
     "quick": {"ppo_steps": 4_000, "ppo_eval_freq": 2_000, "ppo_trial_steps": 2_000, "ppo_trial_eval_freq": 500,
               "sac_steps": 800,
               "fit_population": 8, "fit_generations": 2, "fit_restarts": 1,
               "fit_polish": 0, "trajopt_knots": 2, "trajopt_population": 4, "trajopt_generations": 1,
               "trajopt_restarts": 1, "trajopt_residual": 0.05, "trajopt_init_spread": 1.0, "gif_frames": 8,
               "prey_ppo_steps": 2_000, "prey_sac_steps": 800, "prey_episodes": 2, "prey_seeds": 2, "tqc_steps": 800,
-              "crossq_steps": 800, "prey_tqc_steps": 800, "prey_crossq_steps": 800},
+              "crossq_steps": 800, "prey_tqc_steps": 800, "prey_crossq_steps": 800, "fresh_trials": 1},
 }
 #: The rliable IQM table's scores (agents.stats): normalized return and tongue RMSE.
 IQM_KEYS = ("norm_return", "rmse_tongue_mm")
@@ -323,6 +341,35 @@ PREY_COLS = [("return", "return", "{:.1f}"), ("success", "success", "{:.2f}"), (
              ("length", "episode steps", "{:.1f}"), ("effort", "effort", "{:.3f}"),
              ("penetration_mm", "max penetration mm", "{:.3f}")]
 PREY_FIELDS = ["controller", "trial", "seed", "prey_x_m", "prey_y_m", "prey_mass_kg"] + [k for k, _, _ in PREY_COLS]
+#: The fresh-draw block's columns (per-seed mean over its trials, then mean ± CI over seeds); ``lost``
+#: is the fraction of runs whose return is below agents.diagnose.LOST_RETURN.
+FRESH_COLS = [("return", "return", "{:.1f}"), ("r2_gape", "r² gape", "{:.3f}"), ("r2_tongue_x", "r² tng x", "{:.3f}"),
+              ("r2_tongue_y", "r² tng y", "{:.3f}"), ("rmse_tongue_mm", "tongue RMSE mm", "{:.2f}"),
+              ("success", "success", "{:.2f}"), ("lost", "lost", "{:.3f}"),
+              ("penetration_mm", "max penetration mm", "{:.3f}")]
+FRESH_FIELDS = FIELDS + ["lost"]
+
+
+def fresh_trial_ids(per_individual: int, eval_trials: Sequence[str] = EVAL_TRIALS, first: int = FRESH_FIRST) -> list:
+    """The fresh-draw block's trial ids: ``per_individual`` trials of each individual of
+    ``eval_trials`` (in their order), numbered from ``first``, individual by individual
+    (``L-1_t61, L-1_t62, ..., L-2_t61, ...``); :func:`agents.train.trials_by_id` makes them."""
+    n = int(per_individual)
+    if n < 0:
+        raise ValueError(f"fresh_trials: must be >= 0, got {per_individual}")
+    individuals = []
+    for tid in eval_trials:
+        ind, sep, k = tid.rpartition("_t")
+        if not sep or not k.isdigit():
+            raise ValueError(f"eval_trials: trial ids like 'L-1_t3', got {tid!r}")
+        if ind not in individuals:
+            individuals.append(ind)
+    return [f"{ind}_t{k}" for ind in individuals for k in range(first, first + n)]
+
+
+def fresh_controllers(controllers) -> list:
+    """The controllers of ``controllers`` the fresh-draw block plays: all but :data:`PER_TRIAL_SOLVES`."""
+    return [c for c in controllers if c not in PER_TRIAL_SOLVES]
 
 
 def summarize(rows: list, controllers, cols=None) -> dict:
@@ -599,8 +646,10 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
     """Train (or ``load``: a folder of policies, or ``"pretrained"``), evaluate, write every artifact.
 
     The TongueTrack-v1 table (``controllers`` on ``eval_trials``), its rliable IQM table and
-    performance profile, the learned-excitation timings (:mod:`agents.excitations`) and the
-    PreyCapture-v0 block (``prey_controllers`` on ``prey_episodes`` fresh prey per seed; empty: none).
+    performance profile, the learned-excitation timings (:mod:`agents.excitations`), the fresh-draw
+    block (:func:`fresh_controllers` on budget ``fresh_trials`` fresh trials per individual,
+    :func:`fresh_trial_ids`; 0: none) and the PreyCapture-v0 block (``prey_controllers`` on
+    ``prey_episodes`` fresh prey per seed; empty: none).
     The open-loop fits (one per trial and seed, at ``budget``'s fit settings) are cached as JSON in
     ``fit_cache`` (default ``OUT/fits``); a residual policy trains on the fits of its training trials
     and is evaluated on the held-out trial's fit, the one the ``openloop`` row replays.
@@ -643,6 +692,13 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                          PPO_TRAIN_TRIALS if a == "ppo" else TRAIN_TRIALS) for a in LEARNED}
     trial_folder_of = {(tid, s): trial_policy_folder(root, tid, s) for tid in (eval_trials if per_trial else ())
                        for s in seed_list}
+    fresh_ids = fresh_trial_ids(b["fresh_trials"], eval_trials)
+    for name, ids in [("eval_trials", eval_trials)] + [(f"{a}'s training trials", trials_of[a]) for a in learned]:
+        seen = sorted(set(ids) & set(fresh_ids))
+        if seen:
+            raise ValueError(f"{name}: {seen} are fresh-draw trials (numbered from FRESH_FIRST = {FRESH_FIRST}); "
+                             "the block measures trials no row has seen: train on the pool (agents.coverage."
+                             "DEFAULT_POOL) or set fresh_trials to 0")
     fit_kw = {"population": b["fit_population"], "generations": b["fit_generations"], "restarts": b["fit_restarts"],
               "polish_evaluations": b["fit_polish"]}
     if fit_cache is None:
@@ -706,6 +762,29 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                 rows.append(row)
         log(f"evaluated {tr.id}")
     stats.add_normalized_return(rows)
+    fresh_rows, fresh_skipped = [], []
+    fresh_ctrl = fresh_controllers(controllers)
+    for c in [c for c in fresh_ctrl if c in LEARNED]:
+        for s in seed_list:  # a loaded policy may have been trained elsewhere, on any trials
+            seen = sorted(set(policies[(c, s)].seen_trials) & set(fresh_ids))
+            if seen:
+                raise ValueError(f"{policies[(c, s)].folder}: trained or evaluated on the fresh-draw trials {seen}; "
+                                 "set fresh_trials to 0 (--fresh-trials 0) to compare it")
+        if any(policies[(c, s)].residual for s in seed_list):  # it acts on each trial's open-loop fit
+            fresh_ctrl.remove(c)
+            fresh_skipped.append(c)
+    if fresh_ids and fresh_ctrl:
+        for tr in trials_by_id(fresh_ids):
+            for s in seed_list:
+                for c in fresh_ctrl:
+                    pol = _Random(s) if c == "random" else _Zero() if c == "zero" else policies[(c, s)]
+                    row, _ro = evaluate_one(c, pol, tr, s)
+                    row["lost"] = float(row["return"] < LOST_RETURN)
+                    fresh_rows.append(row)
+        stats.add_normalized_return(fresh_rows)
+        log(f"evaluated {len(fresh_ids)} fresh trials")
+    fresh_summary = summarize(fresh_rows, fresh_ctrl, FRESH_COLS) if fresh_rows else {}
+    fresh_iqm = stats.rliable_summary(fresh_rows, fresh_ctrl, fresh_ids, IQM_KEYS) if fresh_rows else {}
     iqm = stats.rliable_summary(rows, controllers, list(eval_trials), IQM_KEYS)
     exc_rows = excitations.excitation_rows(all_rollouts, [c for c in controllers if c not in ("random", "zero")])
     exc_summary = excitations.summarize(exc_rows)
@@ -737,6 +816,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                             for a in dict.fromkeys(learned + prey_learned + (["ppo"] if per_trial else []))},
                 "env": TRACK, "prey_env": PREY, "prey_controllers": list(prey_controllers),
                 "train_trials": {a: trials_of[a] for a in learned}, "eval_trials": list(eval_trials),
+                "fresh_trials": fresh_ids, "fresh_controllers": fresh_ctrl if fresh_rows else [],
                 "controllers": list(controllers),
                 "success": f"tongue-tip RMSE < {SUCCESS_TONGUE_RMSE_M * 1e3:.0f} mm",
                 "ci": "95 % Student t over seeds of the per-seed mean over held-out trials",
@@ -758,6 +838,19 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
     notes = (f"IQM over seeds × held-out trials [95 % stratified-bootstrap CI] (rliable, {stats.REPS} resamples):\n\n"
              f"{iqm_table}\n\nLearned excitations vs the fitted EMG (ms from mouth opening; mean ± 95 % CI over "
              f"seeds):\n\n{exc_table}\n")
+    if fresh_rows:
+        last = FRESH_FIRST + int(b["fresh_trials"]) - 1
+        span = f"t{FRESH_FIRST}" + (f"–t{last}" if last > FRESH_FIRST else "")
+        fresh_header = (f"{TRACK}: fresh draws, trials {span} of each individual ({len(fresh_ids)} trials, made by "
+                        "the reference set's generator; no row trained on them or was chosen with them); the rows "
+                        "that need no solve on the trial" + (f" ({', '.join(fresh_skipped)}: residual on each trial's "
+                                                        "fit, not played)" if fresh_skipped else "")
+                        + f"; lost = return below {LOST_RETURN:g}; mean ± 95 % CI over seeds")
+        fresh_counts = ", ".join(f"{c} {int(sum(r['lost'] for r in fresh_rows if r['controller'] == c))}"
+                                 for c in fresh_ctrl)
+        notes += (f"\n{fresh_header}\n\n{format_table(fresh_summary, FRESH_COLS)}\n\nLost runs of "
+                  f"{len(fresh_ids) * len(seed_list)} per row: {fresh_counts}.\n\nIQM over seeds × fresh trials "
+                  f"[95 % stratified-bootstrap CI]:\n\n{stats.format_iqm_table(fresh_iqm, IQM_LABELS, IQM_FMTS)}\n")
     prey_header = prey_table = ""
     if prey_controllers:
         prey_trained = "" if load or not prey_learned else "; " + " / ".join(
@@ -776,6 +869,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
     excitations.plot({c: v for c, v in exc_summary.items()}, outp / "excitation_timing.png", colors=COLORS)
     for name, data, fields in (("excitations.csv", exc_rows, ["controller", "muscle", "trial", "seed",
                                                              *excitations.KEYS]),
+                               ("fresh_results.csv", fresh_rows, FRESH_FIELDS),
                                ("prey_results.csv", prey_rows, PREY_FIELDS)):
         with open(outp / name, "w", newline="", encoding="utf-8") as fh:
             w = csv.DictWriter(fh, fieldnames=fields)
@@ -784,6 +878,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                 w.writerow({k: r.get(k, "") for k in fields})
     data = json.loads((outp / "results.json").read_text(encoding="utf-8"))
     data.update(iqm=iqm, trajopt=trajopt_runs, excitations={"summary": exc_summary, "rows": exc_rows},
+                fresh={"trials": fresh_ids, "summary": fresh_summary, "iqm": fresh_iqm, "rows": fresh_rows},
                 prey={"summary": prey_summary, "iqm": prey_iqm, "rows": prey_rows})
     (outp / "results.json").write_text(json.dumps(data, indent=2, default=float) + "\n", encoding="utf-8")
     if verbose:
@@ -793,7 +888,8 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
         print(notes)
         print(f"written to {outp}/ in {time.perf_counter() - t_start:.0f} s")
     return {"rows": rows, "summary": summary, "table": table, "settings": settings, "gifs": gifs, "iqm": iqm,
-            "excitations": exc_summary, "prey_rows": prey_rows, "prey_summary": prey_summary, "prey_iqm": prey_iqm}
+            "excitations": exc_summary, "prey_rows": prey_rows, "prey_summary": prey_summary, "prey_iqm": prey_iqm,
+            "fresh_rows": fresh_rows, "fresh_summary": fresh_summary, "fresh_iqm": fresh_iqm}
 
 
 def main(argv=None) -> int:
@@ -818,6 +914,8 @@ def main(argv=None) -> int:
     p.add_argument("--prey-ppo-steps", type=int, default=None)
     p.add_argument("--prey-sac-steps", type=int, default=None)
     p.add_argument("--prey-episodes", type=int, default=None, help="fresh prey per seed in the PreyCapture block")
+    p.add_argument("--fresh-trials", type=int, default=None,
+                   help="fresh trials per individual in the fresh-draw block (default 50, --quick 1; 0: no block)")
     p.add_argument("--train-trials", default=None,
                    help="every tracking policy's training trials (comma-separated; later trials of a shipped "
                         "individual, e.g. L-1_t4, are synthesized by the set's generator; default: ppo on the 24 "
@@ -842,7 +940,7 @@ def main(argv=None) -> int:
                                 ("ppo_trial_steps", a.ppo_trial_steps),
                                 ("sac_steps", a.sac_steps),
                                 ("prey_ppo_steps", a.prey_ppo_steps), ("prey_sac_steps", a.prey_sac_steps),
-                                ("prey_episodes", a.prey_episodes)) if v is not None}
+                                ("prey_episodes", a.prey_episodes), ("fresh_trials", a.fresh_trials)) if v is not None}
     ctrl = tuple(c for c in a.controllers.split(",") if c)
     bad = set(ctrl) - set(CONTROLLERS + OPTIONAL_CONTROLLERS)
     if bad:
@@ -854,6 +952,8 @@ def main(argv=None) -> int:
         p.error(f"--prey-controllers: unknown {sorted(bad)}; choose from {PREY_ALLOWED + OPTIONAL_CONTROLLERS}")
     if a.prey_episodes is not None and a.prey_episodes < 1:
         p.error("--prey-episodes: must be >= 1")
+    if a.fresh_trials is not None and a.fresh_trials < 0:
+        p.error("--fresh-trials: must be >= 0")
     if a.jobs is not None and a.jobs < 1:
         p.error("--jobs: must be >= 1")
     configs = {k: v for k, v in (("ppo", a.ppo_config), ("sac", a.sac_config), ("tqc", a.tqc_config),

@@ -82,7 +82,13 @@ def farthest_point_order(features: np.ndarray, start: Sequence[int], n: int) -> 
     return chosen
 
 
-def coverage_trials(start: Sequence[str], pool: Iterable[int] = range(4, 61), per_individual: int = 8,
+#: The trial numbers of each individual that training sets are chosen from (t4-t60, made by the
+#: reference set's generator; t1-t3 ship). Later numbers are never chosen: agents.compare's fresh-draw
+#: block evaluates on them (:data:`agents.compare.FRESH_FIRST`).
+DEFAULT_POOL = range(4, 61)
+
+
+def coverage_trials(start: Sequence[str], pool: Iterable[int] = DEFAULT_POOL, per_individual: int = 8,
                     env_id: str = "frogtongue/TongueTrack-v1", features: Callable = strike_features) -> tuple:
     """Per individual of ``start``'s trials, ``per_individual`` trial ids: its trials in ``start``,
     then the trials ``{individual}_t{j}`` (j in ``pool``, made by the set's generator,

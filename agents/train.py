@@ -494,6 +494,9 @@ class LoadedPolicy:
         #: A residual policy's settings (:mod:`agents.residual`: ``scale``, ``observe_base``, ``fit``), else None:
         #: its actions are residuals on the open-loop fit of the episode's trial (:meth:`on_base`).
         self.residual = meta.get("residual")
+        #: The trials it trained on or was evaluated on in training (``train.json``'s ``train_trials`` and
+        #: ``eval_trials``): agents.compare's fresh-draw block refuses a policy that has seen one of its trials.
+        self.seen_trials = tuple(dict.fromkeys([*(meta.get("train_trials") or []), *(meta.get("eval_trials") or [])]))
         self.folder = folder
         self.norm = None
         if not (folder / "model.zip").exists() and (folder / SMALL_POLICY).exists():

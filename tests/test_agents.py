@@ -558,6 +558,27 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     assert set(data["prey"]["summary"]) == {"random", "zero", "ppo"}
     # the learned-excitation timings: a row per learned controller x muscle x trial x seed
     assert len(data["excitations"]["rows"]) == 5 * 2 * 3 * 2  # openloop, trajopt, ppo, ppo_trial, sac
+    # the fresh-draw block: the rows that need no solve on the trial, on t61 of each individual (--quick: 1),
+    # each run the rollout of the row's own kept policy there; lost = return below LOST_RETURN
+    from agents.compare import rollout
+    from agents.diagnose import LOST_RETURN
+    from agents.train import trials_by_id
+
+    with open(out / "fresh_results.csv", newline="") as fh:
+        fresh = list(csv.DictReader(fh))
+    assert len(fresh) == 4 * 3 * 2 and {r["controller"] for r in fresh} == {"random", "zero", "ppo", "sac"}
+    assert {r["trial"] for r in fresh} == {"L-1_t61", "L-2_t61", "L-3_t61"} == set(data["fresh"]["trials"])
+    assert all(float(r["lost"]) == float(float(r["return"]) < LOST_RETURN) for r in fresh)
+    l2 = trials_by_id(["L-2_t61"])[0]
+    for c, s in (("ppo", 1), ("sac", 0)):
+        row = next(r for r in fresh if (r["controller"], r["trial"], r["seed"]) == (c, "L-2_t61", str(s)))
+        pol = LoadedPolicy(kept_policy_source(out / "policies" / f"{c}_s{s}"))
+        assert float(row["return"]) == pytest.approx(rollout(pol, l2, seed=s)["return"], rel=1e-12)
+    assert set(data["fresh"]["summary"]) == {"random", "zero", "ppo", "sac"}
+    assert data["fresh"]["summary"]["zero"]["lost"]["mean"] == np.mean([float(r["lost"]) for r in fresh
+                                                                          if r["controller"] == "zero"])
+    assert data["fresh"]["iqm"]["norm_return"]["zero"]["iqm"] == 0.0
+    assert "fresh draws, trials t61 of each individual (3 trials" in (out / "table.md").read_text()
     # reloading the saved policies gives the same learned rows
     out2 = tmp_path / "reload"
     assert main(["--quick", "--seeds", "2", "--out", str(out2), "--load", str(out / "policies"),
@@ -571,6 +592,9 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     with open(out2 / "prey_results.csv", newline="") as fh:
         prey_again = list(csv.DictReader(fh))
     assert {key(r): r["return"] for r in prey_again} == {key(r): r["return"] for r in prey if r["controller"] == "ppo"}
+    with open(out2 / "fresh_results.csv", newline="") as fh:  # ppo_trial solves per trial: no fresh row
+        assert {key(r): r["return"] for r in csv.DictReader(fh)} == {key(r): r["return"] for r in fresh
+                                                                    if r["controller"] in ("ppo", "sac")}
     # the small export (acting network + observation statistics) rebuilds the same learned rows
     from agents.export import export_all
 
@@ -605,6 +629,48 @@ def test_compare_quick_writes_every_artifact(tmp_path):
     assert sorted(p.name for p in (out5 / "policies").iterdir()) == ["ppo_s1"]
     assert json.loads((out5 / "results.json").read_text())["settings"]["seeds"] == [1]
     assert "seed 1;" in (out5 / "table.md").read_text()
+
+
+def test_fresh_draws_lie_past_every_trial_a_row_trains_or_is_chosen_on():
+    from agents.compare import FRESH_FIRST, PER_TRIAL_SOLVES, fresh_controllers, fresh_trial_ids
+    from agents.coverage import DEFAULT_POOL
+    from agents.train import AUGMENTED_TRAIN_TRIALS, COVERAGE_TRAIN_TRIALS, EVAL_TRIALS, WHOLE_STRIKE_TRAIN_TRIALS
+
+    assert FRESH_FIRST == DEFAULT_POOL.stop == 61
+    for ids in (AUGMENTED_TRAIN_TRIALS, COVERAGE_TRAIN_TRIALS, WHOLE_STRIKE_TRAIN_TRIALS, EVAL_TRIALS):
+        assert max(int(t.rpartition("_t")[2]) for t in ids) < FRESH_FIRST
+    assert fresh_trial_ids(2) == ["L-1_t61", "L-1_t62", "L-2_t61", "L-2_t62", "L-3_t61", "L-3_t62"]
+    assert fresh_trial_ids(0) == [] and len(fresh_trial_ids(50)) == 150
+    assert fresh_trial_ids(1, ["L-3_t3", "L-3_t2", "L-1_t3"], first=70) == ["L-3_t70", "L-1_t70"]
+    with pytest.raises(ValueError, match="fresh_trials"):
+        fresh_trial_ids(-1)
+    assert fresh_controllers(("random", "zero", "openloop", "trajopt", "ppo", "ppo_trial", "sac")) == [
+        "random", "zero", "ppo", "sac"]
+    assert set(PER_TRIAL_SOLVES) == {"openloop", "trajopt", "ppo_trial"}
+
+
+@pytest.mark.parametrize("kw", [{"train_trials": ["L-1_t1", "L-2_t61"]}, {"eval_trials": ["L-1_t3", "L-1_t61"]}])
+def test_compare_refuses_a_fresh_trial_among_the_trials_it_trains_or_holds_out(tmp_path, kw):
+    from agents.compare import run
+
+    with pytest.raises(ValueError, match="fresh-draw trials"):
+        run(str(tmp_path / "x"), quick=True, seeds=1, controllers=("zero", "ppo"), prey_controllers=(),
+            verbose=False, **kw)
+    assert not (tmp_path / "x" / "policies").exists()  # refused before anything trained
+
+
+def test_compare_refuses_a_loaded_policy_that_has_seen_a_fresh_trial(tmp_path):
+    from agents.compare import run
+
+    train("ppo", TRACK, timesteps=256, seed=0, out=str(tmp_path / "pol" / "ppo_s0"), train_trials=["L-1_t1", "L-3_t61"],
+          eval_trials=["L-1_t1"], checkpoints=False, progress_bar=False, eval_freq=0,
+          overrides=dict(n_steps=32, batch_size=64, n_epochs=1))
+    kw = dict(quick=True, seeds=1, load=str(tmp_path / "pol"), controllers=("zero", "ppo"), prey_controllers=(),
+              verbose=False)
+    with pytest.raises(ValueError, match=r"trained or evaluated on the fresh-draw trials \['L-3_t61'\]"):
+        run(str(tmp_path / "a"), **kw)
+    res = run(str(tmp_path / "b"), budget={"fresh_trials": 0}, **kw)  # without the block it compares
+    assert res["fresh_rows"] == [] and len(res["rows"]) == 2 * 3
 
 
 def test_a_runs_best_policy_is_kept_only_when_it_was_chosen_on_its_own_training_trials(tmp_path):
