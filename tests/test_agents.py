@@ -99,7 +99,8 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     default entry; ``linNe-M`` a learning rate decaying linearly from N e-M; ``lookA_B_..`` the
     reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
     randomization (F0 ± 10 %, masses ± 5 %); ``gsde_stdNN`` gSDE at log std -N.N; ``schedAB_CD`` the
-    log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``avgSS_DD`` the
+    log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``torqueNN`` the jaw
+    torque's reward weight 0.NN in training; ``avgSS_DD`` the
     saved policy an average of the late updates (after 0.SS of the run, decay 0.DD); ``former`` the
     entry before the change."""
     import re
@@ -145,6 +146,11 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
         if avg:  # the saved policy: an EMA (decay 0.DD) of the updates after 0.SS of the run
             want = dict(base, callback=base["callback"] + [{"agents.callbacks.PolicyAverage": {
                 "start": int(avg[1]) / 100, "decay": int(avg[2]) / 100}}])
+            assert cfg == want, f.name
+            continue
+        torque = re.fullmatch(r"torque(\d\d)", name)
+        if torque:  # in training, the jaw torque's reward weight 0.NN (the env's default 0.01)
+            want = dict(base, env_kwargs=dict(base["env_kwargs"], torque_weight=int(torque[1]) / 100))
             assert cfg == want, f.name
             continue
         if name == "ctrl2ms":  # trained at a 2 ms control step (20 substeps of 0.1 ms)
