@@ -726,6 +726,19 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
         policies[(algo, s) if task == "track" else ("prey", algo, s)] = LoadedPolicy(kept_policy_source(folder), algo)
     for (tid, s), folder in trial_folder_of.items():
         policies[("ppo_trial", tid, s)] = load_trial_policy(folder)
+    # The fresh-draw block's rows, checked before any evaluation: a loaded policy may have been
+    # trained elsewhere, on any trials.
+    fresh_skipped = []
+    fresh_ctrl = fresh_controllers(controllers) if fresh_ids else []
+    for c in [c for c in fresh_ctrl if c in LEARNED]:
+        for s in seed_list:
+            seen = sorted(set(policies[(c, s)].seen_trials) & set(fresh_ids))
+            if seen:
+                raise ValueError(f"{policies[(c, s)].folder}: trained or evaluated on the fresh-draw trials {seen}; "
+                                 "set fresh_trials to 0 (--fresh-trials 0) to compare it")
+        if any(policies[(c, s)].residual for s in seed_list):  # it acts on each trial's open-loop fit
+            fresh_ctrl.remove(c)
+            fresh_skipped.append(c)
     rows, rollouts, fits, all_rollouts, trajopt_runs = [], {}, {}, {}, []
 
     def fitted(tr, s):
@@ -762,17 +775,7 @@ def run(out: str = "out/compare", *, quick: bool = False, seeds: Union[int, Sequ
                 rows.append(row)
         log(f"evaluated {tr.id}")
     stats.add_normalized_return(rows)
-    fresh_rows, fresh_skipped = [], []
-    fresh_ctrl = fresh_controllers(controllers)
-    for c in [c for c in fresh_ctrl if c in LEARNED]:
-        for s in seed_list:  # a loaded policy may have been trained elsewhere, on any trials
-            seen = sorted(set(policies[(c, s)].seen_trials) & set(fresh_ids))
-            if seen:
-                raise ValueError(f"{policies[(c, s)].folder}: trained or evaluated on the fresh-draw trials {seen}; "
-                                 "set fresh_trials to 0 (--fresh-trials 0) to compare it")
-        if any(policies[(c, s)].residual for s in seed_list):  # it acts on each trial's open-loop fit
-            fresh_ctrl.remove(c)
-            fresh_skipped.append(c)
+    fresh_rows = []
     if fresh_ids and fresh_ctrl:
         for tr in trials_by_id(fresh_ids):
             for s in seed_list:
