@@ -170,11 +170,14 @@ def env_kwargs(env_id: str, trials: Optional[Sequence[str]], extra: Optional[dic
 
 
 def make_venv(env_id: str, n_envs: int, seed: int, trials=None, normalize: bool = True, training: bool = True,
-              extra_kwargs: Optional[dict] = None, num_threads: Optional[int] = None, residual=None):
+              extra_kwargs: Optional[dict] = None, num_threads: Optional[int] = None, residual=None,
+              restarts: Optional[dict] = None):
     """The training (or eval) VecEnv: the native batch under VecMonitor (+ VecNormalize).
 
     ``residual``: ``(spec, bases)`` (:func:`agents.residual.parse_spec`, ``{trial id: raw actions}``)
     makes the batch raw-action and wraps it in :class:`agents.residual.ResidualVecEnv` (below VecMonitor).
+    ``restarts``: :func:`agents.restarts.parse_spec`'s settings wrap the batch in
+    :class:`agents.restarts.OwnStateRestarts` (below VecMonitor), seeded with ``seed``.
     """
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -190,11 +193,27 @@ def make_venv(env_id: str, n_envs: int, seed: int, trials=None, normalize: bool 
         inner = FrogtongueSB3VecEnv(env_id, num_envs=n_envs, num_threads=num_threads, action_mode="raw", **kw)
         low, high = raw_bounds(kw)
         inner = ResidualVecEnv(inner, ResidualMap(bases, low, high, spec["scale"], spec["observe_base"]))
+    if restarts is not None:
+        if residual is not None:
+            raise ValueError("restarts: not with a residual policy (its bases are indexed from rest)")
+        from .restarts import OwnStateRestarts
+
+        inner = OwnStateRestarts(inner, restarts, seed)
     venv = VecMonitor(inner)
     venv.seed(seed)
     if normalize:
         venv = VecNormalize(venv, training=training, norm_obs=True, norm_reward=training, gamma=0.99)
     return venv
+
+
+def _restart_counts(venv) -> dict:
+    """The snapshots taken and restarts made by the :class:`agents.restarts.OwnStateRestarts` in ``venv``."""
+    from .restarts import OwnStateRestarts
+
+    v = venv
+    while not isinstance(v, OwnStateRestarts):
+        v = v.venv
+    return {"snapshots": v.snapshots, "restarts": v.restarts}
 
 
 class LinearSchedule:
@@ -365,6 +384,12 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
     from .residual import BASES_FILE, RESIDUAL_KEY, base_actions, fit_settings, parse_spec
 
     spec = parse_spec(cfg.pop(RESIDUAL_KEY, None))
+    from .restarts import RESTARTS_KEY, parse_spec as parse_restarts
+
+    restarts = parse_restarts(cfg.pop(RESTARTS_KEY, None))
+    if restarts is not None and (spec is not None or not is_tracking(env_id)):
+        raise ValueError(f"restarts: a tracking env without a residual, got {env_id!r}"
+                         + (" with a residual" if spec is not None else ""))
     if spec is not None and residual_fit is not None:
         spec["fit"] = fit_settings(residual_fit)
     cfg_envs, cfg_steps, normalize, policy, hyper = _hyper(cfg)
@@ -384,7 +409,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         res_train = (spec, {k: bases[k] for k in train_trials})
         res_eval = (spec, {k: bases[k] for k in eval_trials or []})
     venv = make_venv(env_id, n_envs, seed, train_trials, normalize, extra_kwargs=extra, num_threads=num_threads,
-                     residual=res_train)
+                     residual=res_train, restarts=restarts)
     cls = algo_class(algo)
     model = cls(policy, venv, seed=seed, verbose=verbose, **hyper)
     if action_init is not None:
@@ -407,8 +432,11 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
         # Tracking: one env per eval trial, each played once per evaluation; fresh prey: 5 episodes
         # on one env.
         eval_trials = list(dict.fromkeys(eval_trials)) if eval_trials else None
+        # Evaluation plays from rest: with restarts, its env carries the same wrapper switched off
+        # (SB3's sync_envs_normalization walks the two wrapper stacks side by side).
+        off = dict(restarts, probability=0.0, snapshot_probability=0.0) if restarts is not None else None
         eval_env = make_venv(env_id, len(eval_trials) if eval_trials else 1, seed + 10_000, eval_trials, normalize,
-                             training=False, extra_kwargs=extra, num_threads=1, residual=res_eval)
+                             training=False, extra_kwargs=extra, num_threads=1, residual=res_eval, restarts=off)
         callbacks.append(EvalEachTrial(eval_env, eval_trials, **eval_kw) if eval_trials
                          else EvalCallback(eval_env, n_eval_episodes=5, **eval_kw))
     if progress_bar is None:
@@ -432,7 +460,8 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
                                 for k, v in hyper.items()},
             "env_kwargs": extra, "action_init": action_init, "residual": spec,
             "callbacks": [{f"{type(c).__module__}.{type(c).__name__}": c.kwargs} for c in cfg_callbacks],
-            "residual_fit_seed": seed if spec is not None else None,
+            "residual_fit_seed": seed if spec is not None else None, "restarts": restarts,
+            "restart_counts": _restart_counts(venv) if restarts is not None else None,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}
     (out_dir / "train.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     if eval_freq != 0 and save_best.history:

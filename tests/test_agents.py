@@ -97,7 +97,8 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     log std (-N.N), ``lrN`` the learning rate (N e-4; none: 1e-3), ``w128`` 128-unit layers and
     ``ns1k`` 1,000 steps per env and update (batch 500); ``wNNN`` alone NNN-unit layers at the
     default entry; ``linNe-M`` a learning rate decaying linearly from N e-M; ``lookA_B_..`` the
-    reference lookaheads A, B, .. ms in the observation; ``dr10`` domain
+    reference lookaheads A, B, .. ms in the observation (``_restarts``: and training restarts from the
+    policy's own failed retractions at :data:`agents.restarts.DEFAULTS`); ``dr10`` domain
     randomization (F0 ± 10 %, masses ± 5 %); ``gsde_stdNN`` gSDE at log std -N.N; ``schedAB_CD`` the
     log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``torqueNN`` the jaw
     torque's reward weight 0.NN in training; ``avgSS_DD`` the
@@ -119,9 +120,13 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
                         policy_kwargs=base["policy_kwargs"].replace(_log_std(base), "log_std_init=-1.0"))
             assert cfg == want, f.name
             continue
-        look = re.fullmatch(r"look(\d+(?:_\d+)*)", name)
+        look = re.fullmatch(r"look(\d+(?:_\d+)*)(_restarts)?", name)
         if look:  # the observation's reference lookaheads, in ms
             want = dict(base, env_kwargs=dict(base["env_kwargs"], lookahead_s=[int(v) / 1000 for v in look[1].split("_")]))
+            if look[2]:
+                from agents.restarts import DEFAULTS
+
+                want["restarts"] = DEFAULTS
             assert cfg == want, f.name
             continue
         if name == "dr10":  # domain randomization: F0 x U(0.9, 1.1), segment masses x U(0.95, 1.05)
