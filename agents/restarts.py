@@ -15,9 +15,9 @@ The states: at a control step inside ``window_s`` (seconds after the reference's
 tongue tip is farther from the reference's starting tip than the reference's own tip is, by more
 than ``excess_m``: the tongue is still out where the reference has pulled it back.
 
-It is the ``restarts`` key of an RL-Zoo config entry (:func:`agents.train.train`)::
+It is the ``own_state_restarts`` key of an RL-Zoo config entry (:func:`agents.train.train`)::
 
-    restarts: {probability: 0.1, excess_m: 0.004, window_s: [0.12, 0.21],
+    own_state_restarts: {probability: 0.1, excess_m: 0.004, window_s: [0.12, 0.21],
                snapshot_probability: 0.2, buffer: 256}
 
 Only the training envs restart; evaluation (and so the choice of the best policy) plays every
@@ -38,8 +38,8 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 
 __all__ = ["RESTARTS_KEY", "SNAPSHOT_STREAM", "DEFAULTS", "parse_spec", "OwnStateRestarts"]
 
-#: The key of an RL-Zoo config entry (or an override) that turns the restarts on.
-RESTARTS_KEY = "restarts"
+#: The key of an RL-Zoo config entry (or an override) that turns the restarts on (``restarts`` alone would read as the fitter's).
+RESTARTS_KEY = "own_state_restarts"
 #: Added to the run's seed to seed the snapshot draws.
 SNAPSHOT_STREAM = 12345
 #: The settings a ``restarts`` entry may give, with their defaults.
@@ -53,7 +53,7 @@ def _fraction(name: str, v) -> float:
     except (TypeError, ValueError):
         x = math.nan
     if not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 <= x <= 1.0):
-        raise ValueError(f"restarts.{name}: a probability in [0, 1], got {v!r}")
+        raise ValueError(f"own_state_restarts.{name}: a probability in [0, 1], got {v!r}")
     return x
 
 
@@ -65,16 +65,16 @@ def parse_spec(spec) -> Optional[dict]:
     if spec is True:
         spec = {}
     if not isinstance(spec, Mapping):
-        raise ValueError(f"restarts: a mapping with some of {sorted(DEFAULTS)}, or true, got {spec!r}")
+        raise ValueError(f"own_state_restarts: a mapping with some of {sorted(DEFAULTS)}, or true, got {spec!r}")
     bad = set(spec) - set(DEFAULTS)
     if bad:
-        raise ValueError(f"restarts: unknown key(s) {sorted(bad)}; expected some of {sorted(DEFAULTS)}")
+        raise ValueError(f"own_state_restarts: unknown key(s) {sorted(bad)}; expected some of {sorted(DEFAULTS)}")
     out = dict(DEFAULTS, **spec)
     out["probability"] = _fraction("probability", out["probability"])
     out["snapshot_probability"] = _fraction("snapshot_probability", out["snapshot_probability"])
     e = out["excess_m"]
     if isinstance(e, bool) or not isinstance(e, (int, float)) or not (math.isfinite(e) and e >= 0.0):
-        raise ValueError(f"restarts.excess_m: a distance in metres, finite and >= 0, got {e!r}")
+        raise ValueError(f"own_state_restarts.excess_m: a distance in metres, finite and >= 0, got {e!r}")
     out["excess_m"] = float(e)
     w = out["window_s"]
     try:
@@ -82,12 +82,12 @@ def parse_spec(spec) -> Optional[dict]:
     except (TypeError, ValueError, IndexError):
         lo = hi = math.nan
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
-        raise ValueError(f"restarts.window_s: [start, end] in seconds after the reference's start, "
+        raise ValueError(f"own_state_restarts.window_s: [start, end] in seconds after the reference's start, "
                          f"0 <= start <= end, got {w!r}")
     out["window_s"] = [lo, hi]
     b = out["buffer"]
     if isinstance(b, bool) or not isinstance(b, int) or b < 1:
-        raise ValueError(f"restarts.buffer: the number of snapshots kept, an integer >= 1, got {b!r}")
+        raise ValueError(f"own_state_restarts.buffer: the number of snapshots kept, an integer >= 1, got {b!r}")
     return out
 
 
@@ -102,7 +102,7 @@ class OwnStateRestarts(VecEnvWrapper):
     def __init__(self, venv, settings: Mapping, seed: int) -> None:
         driver = getattr(venv, "_driver", None)
         if driver is None or driver.setup.task != "track":
-            raise ValueError("restarts: needs a tracking env (TongueTrack) as a FrogtongueSB3VecEnv")
+            raise ValueError("own_state_restarts: needs a tracking env (TongueTrack) as a FrogtongueSB3VecEnv")
         super().__init__(venv)
         self.settings = dict(settings)
         self._driver = driver

@@ -195,7 +195,7 @@ def make_venv(env_id: str, n_envs: int, seed: int, trials=None, normalize: bool 
         inner = ResidualVecEnv(inner, ResidualMap(bases, low, high, spec["scale"], spec["observe_base"]))
     if restarts is not None:
         if residual is not None:
-            raise ValueError("restarts: not with a residual policy (its bases are indexed from rest)")
+            raise ValueError("own_state_restarts: not with a residual policy (its bases are indexed from rest)")
         from .restarts import OwnStateRestarts
 
         inner = OwnStateRestarts(inner, restarts, seed)
@@ -388,7 +388,7 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
 
     restarts = parse_restarts(cfg.pop(RESTARTS_KEY, None))
     if restarts is not None and (spec is not None or not is_tracking(env_id)):
-        raise ValueError(f"restarts: a tracking env without a residual, got {env_id!r}"
+        raise ValueError(f"own_state_restarts: a tracking env without a residual, got {env_id!r}"
                          + (" with a residual" if spec is not None else ""))
     if spec is not None and residual_fit is not None:
         spec["fit"] = fit_settings(residual_fit)
@@ -460,8 +460,8 @@ def train(algo: str = "ppo", env_id: str = TRACK, *, timesteps: Optional[int] = 
                                 for k, v in hyper.items()},
             "env_kwargs": extra, "action_init": action_init, "residual": spec,
             "callbacks": [{f"{type(c).__module__}.{type(c).__name__}": c.kwargs} for c in cfg_callbacks],
-            "residual_fit_seed": seed if spec is not None else None, "restarts": restarts,
-            "restart_counts": _restart_counts(venv) if restarts is not None else None,
+            "residual_fit_seed": seed if spec is not None else None, "own_state_restarts": restarts,
+            "own_state_restart_counts": _restart_counts(venv) if restarts is not None else None,
             "model": str(out_dir / "model.zip"), "vecnormalize": str(out_dir / "vecnormalize.pkl") if normalize else None}
     (out_dir / "train.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     if eval_freq != 0 and save_best.history:

@@ -98,7 +98,7 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
     ``ns1k`` 1,000 steps per env and update (batch 500); ``wNNN`` alone NNN-unit layers at the
     default entry; ``linNe-M`` a learning rate decaying linearly from N e-M; ``lookA_B_..`` the
     reference lookaheads A, B, .. ms in the observation (``_restarts``: and training restarts from the
-    policy's own failed retractions at :data:`agents.restarts.DEFAULTS`); ``dr10`` domain
+    policy's own failed retractions at :data:`agents.restarts.DEFAULTS`, as ``restarts`` alone); ``dr10`` domain
     randomization (F0 ± 10 %, masses ± 5 %); ``gsde_stdNN`` gSDE at log std -N.N; ``schedAB_CD`` the
     log std annealed from -A.B to -C.D; ``ctrl2ms`` a 2 ms control step in training; ``torqueNN`` the jaw
     torque's reward weight 0.NN in training; ``avgSS_DD`` the
@@ -126,8 +126,13 @@ def test_v1_noise_ablations_differ_from_ppo_yml_only_in_what_their_names_say():
             if look[2]:
                 from agents.restarts import DEFAULTS
 
-                want["restarts"] = DEFAULTS
+                want["own_state_restarts"] = DEFAULTS
             assert cfg == want, f.name
+            continue
+        if name == "restarts":  # training restarts from the policy's own failed retractions
+            from agents.restarts import DEFAULTS
+
+            assert cfg == dict(base, own_state_restarts=DEFAULTS), f.name
             continue
         if name == "dr10":  # domain randomization: F0 x U(0.9, 1.1), segment masses x U(0.95, 1.05)
             want = dict(base, env_kwargs=dict(base["env_kwargs"], muscle_strength_range=[0.9, 1.1],

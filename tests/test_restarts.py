@@ -40,10 +40,10 @@ def test_spec_defaults_and_refusals_name_the_field():
     assert parse_spec(None) is None and parse_spec(False) is None
     assert parse_spec(True) == DEFAULTS
     assert parse_spec({"probability": 0.5})["probability"] == 0.5
-    for bad, field in [({"probability": 1.5}, "restarts.probability"), ({"snapshot_probability": "x"}, "snapshot"),
-                       ({"excess_m": -0.001}, "restarts.excess_m"), ({"excess_m": float("nan")}, "excess_m"),
-                       ({"window_s": [0.2, 0.1]}, "restarts.window_s"), ({"window_s": 0.1}, "window_s"),
-                       ({"buffer": 0}, "restarts.buffer"), ({"buffer": 2.5}, "buffer"),
+    for bad, field in [({"probability": 1.5}, "own_state_restarts.probability"), ({"snapshot_probability": "x"}, "snapshot"),
+                       ({"excess_m": -0.001}, "own_state_restarts.excess_m"), ({"excess_m": float("nan")}, "excess_m"),
+                       ({"window_s": [0.2, 0.1]}, "own_state_restarts.window_s"), ({"window_s": 0.1}, "window_s"),
+                       ({"buffer": 0}, "own_state_restarts.buffer"), ({"buffer": 2.5}, "buffer"),
                        ({"nope": 1}, "unknown key"), ([0.1], "a mapping")]:
         with pytest.raises(ValueError, match=field):
             parse_spec(bad)
@@ -122,19 +122,19 @@ def test_train_records_the_restarts_and_refuses_them_where_they_cannot_apply(tmp
 
     info = train("ppo", TRACK, timesteps=1000, seed=0, out=str(tmp_path / "r"), train_trials=["L-1_t1"],
                  eval_trials=["L-1_t1"], eval_freq=500, checkpoints=False, progress_bar=False,
-                 overrides={"restarts": {"probability": 0.5}, "n_steps": 125, "batch_size": 125, "n_epochs": 1})
+                 overrides={"own_state_restarts": {"probability": 0.5}, "n_steps": 125, "batch_size": 125, "n_epochs": 1})
     saved = json.loads((tmp_path / "r" / "train.json").read_text())
-    assert saved["restarts"] == dict(DEFAULTS, probability=0.5) == info["restarts"]
-    assert set(saved["restart_counts"]) == {"snapshots", "restarts"}
+    assert saved["own_state_restarts"] == dict(DEFAULTS, probability=0.5) == info["own_state_restarts"]
+    assert set(saved["own_state_restart_counts"]) == {"snapshots", "restarts"}
     # the evaluations (and so the best policy) ran from rest, through the same wrapper switched off
     assert (tmp_path / "r" / "evaluations.npz").exists()
-    with pytest.raises(ValueError, match="restarts: a tracking env"):
+    with pytest.raises(ValueError, match="own_state_restarts: a tracking env"):
         train("ppo", "frogtongue/PreyCapture-v0", timesteps=1000, out=str(tmp_path / "p"),
-              overrides={"restarts": True}, progress_bar=False)
+              overrides={"own_state_restarts": True}, progress_bar=False)
     with pytest.raises(ValueError, match="with a residual"):
         train("ppo", TRACK, timesteps=1000, out=str(tmp_path / "q"), train_trials=["L-1_t1"],
               eval_trials=["L-1_t1"], progress_bar=False,
-              overrides={"restarts": True, "residual": {"scale": 0.01}})
-    with pytest.raises(ValueError, match="restarts.probability"):
+              overrides={"own_state_restarts": True, "residual": {"scale": 0.01}})
+    with pytest.raises(ValueError, match="own_state_restarts.probability"):
         train("ppo", TRACK, timesteps=1000, out=str(tmp_path / "b"), progress_bar=False,
-              overrides={"restarts": {"probability": 2}})
+              overrides={"own_state_restarts": {"probability": 2}})

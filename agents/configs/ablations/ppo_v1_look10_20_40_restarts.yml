@@ -9,7 +9,7 @@ frogtongue/TongueTrack-v1:
   policy: MlpPolicy
   normalize: true
   env_kwargs: {max_excitation: [0.4, 0.04], lookahead_s: [0.01, 0.02, 0.04]}
-  restarts: {probability: 0.1, excess_m: 0.004, window_s: [0.12, 0.21], snapshot_probability: 0.2, buffer: 256}
+  own_state_restarts: {probability: 0.1, excess_m: 0.004, window_s: [0.12, 0.21], snapshot_probability: 0.2, buffer: 256}
   callback:
     - agents.callbacks.InitialAction: {action: [0.0, -1.0, -1.0]}
   n_steps: 500
