@@ -97,6 +97,9 @@ class OwnStateRestarts(VecEnvWrapper):
 
     ``settings``: :func:`parse_spec`'s settings; ``seed``: the run's seed. ``snapshots`` and
     ``restarts`` count what it did (``agents.train`` records them in ``train.json``).
+
+    It reads the adapter's batch driver (steps, trials, tips, states) and draws from its per-env
+    reset generators, so it wraps a ``FrogtongueSB3VecEnv`` directly and nothing else.
     """
 
     def __init__(self, venv, settings: Mapping, seed: int) -> None:
@@ -127,7 +130,7 @@ class OwnStateRestarts(VecEnvWrapper):
             if k >= len(tg):
                 continue
             x, y = d.tip(i)
-            # in mm, as the prototype measured it (the same float operations)
+            # in mm; these float operations decide which states are kept (changing them moves a run's bits)
             out = np.hypot(x - tg[0, 3], y - tg[0, 4]) * 1e3
             want = np.hypot(tg[k, 3] - tg[0, 3], tg[k, 4] - tg[0, 4]) * 1e3
             if out > want + self._excess_mm and self._rng.uniform() < self.settings["snapshot_probability"]:
@@ -165,7 +168,6 @@ class OwnStateRestarts(VecEnvWrapper):
     def step_wait(self):
         # Snapshot first (the envs that did not just end), then restart the ended ones: a restart
         # may draw a snapshot of this very step.
-        d = self._driver
         obs, rewards, dones, infos = self.venv.step_wait()
         self._snapshot(np.asarray(dones, dtype=bool))
         for i in np.flatnonzero(dones):
