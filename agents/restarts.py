@@ -38,11 +38,12 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 
 __all__ = ["RESTARTS_KEY", "SNAPSHOT_STREAM", "DEFAULTS", "parse_spec", "OwnStateRestarts"]
 
-#: The key of an RL-Zoo config entry (or an override) that turns the restarts on (``restarts`` alone would read as the fitter's).
+#: The key of an RL-Zoo config entry (or an override) that turns the restarts on (``restarts`` alone
+#: would read as the fitter's).
 RESTARTS_KEY = "own_state_restarts"
 #: Added to the run's seed to seed the snapshot draws.
 SNAPSHOT_STREAM = 12345
-#: The settings a ``restarts`` entry may give, with their defaults.
+#: The settings an ``own_state_restarts`` entry may give, with their defaults.
 DEFAULTS = {"probability": 0.1, "excess_m": 0.004, "window_s": [0.12, 0.21], "snapshot_probability": 0.2,
             "buffer": 256}
 
@@ -58,8 +59,8 @@ def _fraction(name: str, v) -> float:
 
 
 def parse_spec(spec) -> Optional[dict]:
-    """Check a ``restarts`` config entry (a mapping of :data:`DEFAULTS` keys, or true for the
-    defaults); returns the full settings, or None for none/false."""
+    """Check an ``own_state_restarts`` config entry (a mapping of :data:`DEFAULTS` keys, or true for
+    the defaults); returns the full settings, or None for none/false."""
     if spec is None or spec is False:
         return None
     if spec is True:
