@@ -40,7 +40,8 @@ def test_spec_defaults_and_refusals_name_the_field():
     assert parse_spec(None) is None and parse_spec(False) is None
     assert parse_spec(True) == DEFAULTS
     assert parse_spec({"probability": 0.5})["probability"] == 0.5
-    for bad, field in [({"probability": 1.5}, "own_state_restarts.probability"), ({"snapshot_probability": "x"}, "snapshot"),
+    for bad, field in [({"probability": 1.5}, "own_state_restarts.probability"),
+                       ({"snapshot_probability": "x"}, "snapshot"),
                        ({"excess_m": -0.001}, "own_state_restarts.excess_m"), ({"excess_m": float("nan")}, "excess_m"),
                        ({"window_s": [0.2, 0.1]}, "own_state_restarts.window_s"), ({"window_s": 0.1}, "window_s"),
                        ({"buffer": 0}, "own_state_restarts.buffer"), ({"buffer": 2.5}, "buffer"),
@@ -122,7 +123,8 @@ def test_train_records_the_restarts_and_refuses_them_where_they_cannot_apply(tmp
 
     info = train("ppo", TRACK, timesteps=1000, seed=0, out=str(tmp_path / "r"), train_trials=["L-1_t1"],
                  eval_trials=["L-1_t1"], eval_freq=500, checkpoints=False, progress_bar=False,
-                 overrides={"own_state_restarts": {"probability": 0.5}, "n_steps": 125, "batch_size": 125, "n_epochs": 1})
+                 overrides={"own_state_restarts": {"probability": 0.5}, "n_steps": 125, "batch_size": 125,
+                            "n_epochs": 1})
     saved = json.loads((tmp_path / "r" / "train.json").read_text())
     assert saved["own_state_restarts"] == dict(DEFAULTS, probability=0.5) == info["own_state_restarts"]
     assert set(saved["own_state_restart_counts"]) == {"snapshots", "restarts"}
