@@ -1,9 +1,9 @@
 """Training restarts from the policy's own failed retractions (Go-Explore style).
 
 A PPO policy that loses a held-out strike on TongueTrack-v1 does it one way (docs/policies.md,
-"Covering the way back"): the jaw closes on a tongue that is still out and pins it, and the policy
-never lets go. From such a state, a short release of the jaw lets the same policy finish the
-strike, but the policy rarely visits these states in training, so it never learns the release.
+"Covering the way back"): the jaw closes on a tongue that is still out and stalls half open, and
+the policy never lets go. It rarely visits such states on its training trials, so it has no
+practice at getting out of them.
 
 :class:`OwnStateRestarts` makes training visit them. It watches the training envs and keeps a FIFO
 buffer of snapshots (``get_state``) of the states it is after; when an env's episode ends, the
