@@ -341,12 +341,12 @@ PREY_COLS = [("return", "return", "{:.1f}"), ("success", "success", "{:.2f}"), (
              ("length", "episode steps", "{:.1f}"), ("effort", "effort", "{:.3f}"),
              ("penetration_mm", "max penetration mm", "{:.3f}")]
 PREY_FIELDS = ["controller", "trial", "seed", "prey_x_m", "prey_y_m", "prey_mass_kg"] + [k for k, _, _ in PREY_COLS]
-#: The fresh-draw block's columns (per-seed mean over its trials, then mean ± CI over seeds); ``lost``
-#: is the fraction of runs whose return is below agents.diagnose.LOST_RETURN.
-FRESH_COLS = [("return", "return", "{:.1f}"), ("r2_gape", "r² gape", "{:.3f}"), ("r2_tongue_x", "r² tng x", "{:.3f}"),
-              ("r2_tongue_y", "r² tng y", "{:.3f}"), ("rmse_tongue_mm", "tongue RMSE mm", "{:.2f}"),
-              ("success", "success", "{:.2f}"), ("lost", "lost", "{:.3f}"),
-              ("penetration_mm", "max penetration mm", "{:.3f}")]
+_TABLE_COL = {col[0]: col for col in TABLE_COLS}
+#: The fresh-draw block's columns (per-seed mean over its trials, then mean ± CI over seeds): the
+#: table's own, less the jaw and effort, plus ``lost``, the fraction of runs whose return is below
+#: agents.diagnose.LOST_RETURN.
+FRESH_COLS = [_TABLE_COL[k] for k in ("return", "r2_gape", "r2_tongue_x", "r2_tongue_y", "rmse_tongue_mm", "success")] \
+    + [("lost", "lost", "{:.3f}"), _TABLE_COL["penetration_mm"]]
 FRESH_FIELDS = FIELDS + ["lost"]
 
 
