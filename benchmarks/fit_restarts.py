@@ -73,6 +73,10 @@ def main() -> None:
     ap.add_argument("--generations", type=int, default=fit.DEFAULT_GENERATIONS)
     ap.add_argument("--restarts", type=int, default=fit.DEFAULT_RESTARTS)
     ap.add_argument("--polish", type=int, default=fit.DEFAULT_POLISH_EVALUATIONS)
+    ap.add_argument("--race-generations", type=int, default=fit.DEFAULT_RACE_GENERATIONS,
+                    help="race the restarts: each run's generations before the cut (default 0: no race)")
+    ap.add_argument("--race-keep", type=int, default=fit.DEFAULT_RACE_KEEP, help="runs that go on after the cut")
+    ap.add_argument("--latin-hypercube", action="store_true", help="Latin-hypercube initial populations")
     ap.add_argument("--scipy-factor", type=float, default=4.0)
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--json", default=None)
@@ -96,8 +100,10 @@ def main() -> None:
         keep = a.trials.split(",")
         trials = [t for t in trials if t.id in keep]
     seeds = [int(v) for v in a.seeds.split(",")]
-    print(f"fit: {a.restarts} restarts x pop {a.population} x {a.generations} generations + {a.polish} polish "
-          f"rollouts, seeds {seeds}; {platform.processor() or platform.machine()}, {platform.python_version()}")
+    race = f" (race: {a.race_keep} go on after {a.race_generations})" if a.race_generations else ""
+    lhs = ", Latin-hypercube starts" if a.latin_hypercube else ""
+    print(f"fit: {a.restarts} restarts x pop {a.population} x {a.generations} generations{race} + {a.polish} polish "
+          f"rollouts{lhs}, seeds {seeds}; {platform.processor() or platform.machine()}, {platform.python_version()}")
     head = (f"{'trial':<8} {'seed':>4} {'plant':<6} {'score':>7} {'restarts':<26} {'r2 tng x':>8} {'r2 tng y':>8} {'excursion':>9} "
             f"{'flip':>5} {'fit s':>6}" + ("" if a.no_scipy else f" {'scipy':>7} {'rollouts':>8} {'scipy s':>7} {'>= scipy':>8}"))
     print(head)
@@ -105,7 +111,8 @@ def main() -> None:
     scipy_runs: dict = {}  # (trial, budget, scipy seed) -> result: with --scipy-seed, one run serves every fit seed
     for tr, seed in [(tr, s) for tr in trials for s in seeds]:
         r = fit.fit_trial(tr, population=a.population, generations=a.generations, restarts=a.restarts,
-                          polish_evaluations=a.polish, seed=seed, progress=False)
+                          polish_evaluations=a.polish, seed=seed, progress=False, race_generations=a.race_generations,
+                          race_keep=a.race_keep, latin_hypercube=a.latin_hypercube or fit.DEFAULT_LATIN_HYPERCUBE)
         c = fit.flip_check(r, tr)
         row = {"trial": tr.id, "seed": seed, "plant": r.settings["plant"], "score": r.score,
                "restart_scores": [x["score"] for x in r.restarts], "evaluations": r.evaluations,

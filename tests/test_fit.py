@@ -174,6 +174,38 @@ def test_one_restart_without_polish_is_the_plain_run(trial):
     assert three.score == max(r["score"] for r in three.restarts) >= one.score
 
 
+def test_a_race_of_the_restarts_continues_only_the_best_runs(trial):
+    kw = dict(population=6, generations=4, seed=2, polish_evaluations=0, progress=False)
+    plant = ft.Plant.preset("mallett-2001")
+    r = fit.fit_trial(trial, plant, restarts=4, race_generations=1, race_keep=2, **kw)
+    assert r.evaluations == 6 * (4 * 2 + 2 * 3)
+    go_on = [q for q in r.restarts if q["continued_seed"] is not None]
+    cut = [q for q in r.restarts if q["continued_seed"] is None]
+    assert len(go_on) == 2 and len(cut) == 2
+    assert all(q["evaluations"] == 6 * 5 for q in go_on) and all(q["evaluations"] == 6 * 2 for q in cut)
+    # The cut runs are the plain runs of one generation, and no better than the ones that went on
+    # were after theirs.
+    first = fit.fit_trial(trial, plant, restarts=4, **dict(kw, generations=1))
+    assert [q["score"] for q in cut] == [f["score"] for f, q0 in zip(first.restarts, r.restarts)
+                                         if q0["continued_seed"] is None]
+    kept = sorted((f["score"] for f, q0 in zip(first.restarts, r.restarts) if q0["continued_seed"] is not None))
+    assert min(kept) >= max(q["score"] for q in cut)
+    assert r.settings["race_generations"] == 1 and r.settings["race_keep"] == 2
+    no_race = fit.fit_trial(trial, plant, restarts=4, **kw)
+    assert fit.fit_trial(trial, plant, restarts=4, race_generations=1, race_keep=4, **kw).x == no_race.x
+    with pytest.raises(ft.InputError, match="race_keep"):
+        fit.fit_trial(trial, plant, restarts=4, race_generations=1, race_keep=0, **kw)
+
+
+def test_a_latin_hypercube_start_is_recorded_and_changes_the_runs(trial):
+    kw = dict(population=6, generations=1, restarts=2, seed=1, polish_evaluations=0, progress=False)
+    plant = ft.Plant.preset("mallett-2001")
+    lhs = fit.fit_trial(trial, plant, latin_hypercube=True, **kw)
+    assert lhs.settings["latin_hypercube"] is True
+    assert lhs.x == fit.fit_trial(trial, plant, latin_hypercube=True, **kw).x, "deterministic"
+    assert [q["x"] for q in lhs.restarts] != [q["x"] for q in fit.fit_trial(trial, plant, **kw).restarts]
+
+
 def _with_mass(tr, mass_g):
     import dataclasses
 

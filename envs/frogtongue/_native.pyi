@@ -138,6 +138,9 @@ def fit_open_loop(
     polish_strategy: Optional[str] = None,
     polish_runs: int = 1,
     polish_first_stage: int = 0,
+    race_generations: int = 0,
+    race_keep: int = 0,
+    latin_hypercube: bool = False,
 ) -> dict[str, object]: ...
 def evaluate_open_loop(
     plant: NativePlant,

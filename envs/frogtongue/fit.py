@@ -93,6 +93,11 @@ DEFAULT_MUTATION = (0.5, 1.0)
 DEFAULT_CROSSOVER = 0.7
 DEFAULT_POLISH_STRATEGY: Optional[str] = "currenttopbest1bin"
 DEFAULT_POLISH_RUNS = 3
+#: No race of the restarts and uniform initial populations by default: both were measured against
+#: the default and did not beat it (docs/fitting.md, "Other splits of the same 4,536 rollouts").
+DEFAULT_RACE_GENERATIONS = 0
+DEFAULT_RACE_KEEP = 0
+DEFAULT_LATIN_HYPERCUBE = False
 #: Each polished run's first stage, as a fraction of ``polish_evaluations`` (when
 #: ``polish_first_stage`` is not given).
 DEFAULT_POLISH_FIRST_STAGE_FRACTION = 0.19
@@ -299,6 +304,8 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
               crossover: float = DEFAULT_CROSSOVER, strategy: str = DEFAULT_STRATEGY,
               polish_members: int = DEFAULT_POLISH_MEMBERS, polish_strategy: Optional[str] = DEFAULT_POLISH_STRATEGY,
               polish_runs: int = DEFAULT_POLISH_RUNS, polish_first_stage: Optional[int] = None,
+              race_generations: int = DEFAULT_RACE_GENERATIONS, race_keep: int = DEFAULT_RACE_KEEP,
+              latin_hypercube: bool = DEFAULT_LATIN_HYPERCUBE,
               dt_s: float = 1e-4, closing_duration_s: Optional[float] = None,
               weights: Optional[Mapping[str, float]] = None, rmse_weight: float = 0.1, lowpass_hz: float = 5.0,
               progress: bool = True) -> FitResult:
@@ -313,8 +320,13 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
     :data:`DEFAULT_POLISH_FIRST_STAGE_FRACTION` of ``polish_evaluations``), the one that scores
     highest after it for the rest, and ``best_restart`` is that run (each polished run's
     ``first_stage_score`` is in ``.restarts``). ``strategy`` is ``"best1bin"``,
-    ``"rand1bin"`` or ``"currenttopbest1bin"`` (JADE, ``frogtongue::fit::DeStrategy``); ``mutation`` a fixed F or a ``(low, high)`` range drawn per generation. The plant defaults to :func:`plant_for_trial` (scaled to the trial's body mass)."""
+    ``"rand1bin"`` or ``"currenttopbest1bin"`` (JADE, ``frogtongue::fit::DeStrategy``); ``mutation`` a fixed F or a ``(low, high)`` range drawn per generation.
+    ``race_generations`` > 0 races the runs (``frogtongue::fit::RaceOptions``): each run first gets
+    that many generations, then only the best ``race_keep`` go on to ``generations``.
+    ``latin_hypercube`` starts each run from a Latin-hypercube population instead of a uniform one. The plant defaults to :func:`plant_for_trial` (scaled to the trial's body mass)."""
     restarts = _checks.integer("restarts", restarts, minimum=1)
+    race_generations = _checks.integer("race_generations", race_generations, minimum=0)
+    race_keep = _checks.integer("race_keep", race_keep, minimum=1 if race_generations else 0)
     polish_evaluations = _checks.integer("polish_evaluations", polish_evaluations, minimum=0)
     polish_members = _checks.integer("polish_members", polish_members, minimum=4)
     polish_runs = _checks.integer("polish_runs", polish_runs, minimum=1)
@@ -340,7 +352,8 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
                                 int(generations), int(seed), f_lo, float(crossover), float(dt_s),
                                 closing_duration_s, float(rmse_weight), w, _Progress(f"fit {trial.id}", progress),
                                 restarts, polish_evaluations, f_hi, strategy, polish_members, polish_strategy,
-                                polish_runs, polish_first_stage)
+                                polish_runs, polish_first_stage, race_generations, race_keep,
+                                bool(latin_hypercube))
     elapsed = time.perf_counter() - t0
     settings = {"plant": plant.name, "plant_source": why or "given", "bounds": {k: list(v) for k, v in b.items()},
                 "population": population, "generations": generations, "restarts": restarts,
@@ -348,6 +361,7 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
                 "mutation": f_lo if f_lo == f_hi else [f_lo, f_hi], "crossover": crossover, "strategy": strategy,
                 "polish_members": polish_members, "polish_strategy": polish_strategy or strategy,
                 "polish_runs": polish_runs, "polish_first_stage": polish_first_stage,
+                "race_generations": race_generations, "race_keep": race_keep, "latin_hypercube": bool(latin_hypercube),
                 "dt_s": dt_s, "closing_duration_s": closing_duration_s, "weights": dict(zip(SERIES, w)),
                 "rmse_weight": rmse_weight, "lowpass_hz": lowpass_hz,
                 "optimizer": f"differential evolution {strategy} (F {f_lo:g}" + (f"-{f_hi:g} dithered" if f_hi > f_lo else "")
@@ -359,7 +373,8 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
     runs = [{"restart": int(r["restart"]), "seed": int(r["seed"]), "score": r["score"],
              "r2": dict(zip(SERIES, r["r2"])), "rmse": dict(zip(SERIES, r["rmse"])),
              "evaluations": int(r["evaluations"]), "x": list(r["x"]),
-             "first_stage_score": r["first_stage_score"]} for r in out["restarts"]]
+             "first_stage_score": r["first_stage_score"], "continued_seed": r["continued_seed"]}
+            for r in out["restarts"]]
     return FitResult(trial_id=trial.id, x=list(out["x"]), muscles=muscles, score=out["score"],
                      r2=dict(zip(SERIES, out["r2"])), rmse=dict(zip(SERIES, out["rmse"])), history=list(out["history"]),
                      evaluations=int(out["evaluations"]), elapsed_s=elapsed, settings=settings, restarts=runs,
@@ -406,12 +421,19 @@ FLIP_MIN_R2_TONGUE_X = 0.95
 FLIP_MIN_R2_TONGUE_Y = 0.85
 
 
+def tongue_excursion_series_m(tongue_tip_xy_m) -> np.ndarray:
+    """Distance of each tongue tip position from the first (m), over rows without gaps (the caller
+    drops them: every row must be finite)."""
+    p = np.asarray(tongue_tip_xy_m, dtype=float)
+    return np.hypot(p[:, 0] - p[0, 0], p[:, 1] - p[0, 1])
+
+
 def tongue_excursion_m(tongue_tip_xy_m) -> float:
     """Peak distance of the tongue tip from its first position (m; digitizing gaps skipped)."""
     p = np.asarray(tongue_tip_xy_m, dtype=float)
     ok = np.all(np.isfinite(p), axis=1)
     p = p[ok]
-    return float(np.max(np.hypot(p[:, 0] - p[0, 0], p[:, 1] - p[0, 1]))) if len(p) else float("nan")
+    return float(np.max(tongue_excursion_series_m(p))) if len(p) else float("nan")
 
 
 def flip_check(fit: FitResult, trial: Trial, plant: Optional[Plant] = None) -> dict:

@@ -3,7 +3,8 @@
 
 use frogtongue::actuation::{ExcitationSource, SampledSignal};
 use frogtongue::fit::{
-    fit_de_restarts, restart_seed, DeOptions, DeStrategy, Evaluation, FitProblem, Observed, PolishOptions,
+    fit_de_raced_restarts, race_seed, restart_seed, DeOptions, DeStrategy, Evaluation, FitProblem, Observed,
+    PolishOptions, RaceOptions,
 };
 use frogtongue::{Error, InputError};
 use pyo3::prelude::*;
@@ -130,7 +131,8 @@ fn evaluate_open_loop<'py>(
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (plant, time_s, series, exc_start_s, exc_rate_hz, exc_values, lower, upper, population, generations,
                     seed, mutation, crossover, dt_s, closing_duration_s, rmse_weight, weights, progress=None, restarts=1,
-                    polish_evaluations=0, mutation_max=None, strategy="rand1bin", polish_members=8, polish_strategy=None, polish_runs=1, polish_first_stage=0))]
+                    polish_evaluations=0, mutation_max=None, strategy="rand1bin", polish_members=8, polish_strategy=None, polish_runs=1, polish_first_stage=0,
+                    race_generations=0, race_keep=0, latin_hypercube=false))]
 fn fit_open_loop<'py>(
     py: Python<'py>,
     plant: PyRef<'py, NativePlant>,
@@ -159,6 +161,9 @@ fn fit_open_loop<'py>(
     polish_strategy: Option<&str>,
     polish_runs: usize,
     polish_first_stage: usize,
+    race_generations: usize,
+    race_keep: usize,
+    latin_hypercube: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = guarded(py, || {
         problem(
@@ -190,7 +195,9 @@ fn fit_open_loop<'py>(
     };
     let mut callback_error: Option<PyErr> = None;
     // Progress calls count generations over all restarts and the polish: 0 ..= total.
-    let total = (restarts.max(1) * (generations + 1) + polish_opts.progress_steps(restarts.max(1))).saturating_sub(1);
+    let race = RaceOptions { generations: race_generations, keep: race_keep, latin_hypercube };
+    let total = (race.progress_steps(restarts.max(1), generations) + polish_opts.progress_steps(restarts.max(1)))
+        .saturating_sub(1);
     let outcome = detached(py, "fit_open_loop", || {
         let mut report = |generation: usize, best: f64| -> bool {
             let Some(cb) = &progress else { return true };
@@ -202,7 +209,7 @@ fn fit_open_loop<'py>(
                 }
             })
         };
-        fit_de_restarts(&p, &lower, &upper, &opts, restarts, &polish_opts, &mut report)
+        fit_de_raced_restarts(&p, &lower, &upper, &opts, restarts, &race, &polish_opts, &mut report)
     });
     if let Some(e) = callback_error {
         return Err(e);
@@ -223,6 +230,8 @@ fn fit_open_loop<'py>(
         e.set_item("x", run.best_x.clone())?;
         e.set_item("evaluations", run.evaluations)?;
         e.set_item("first_stage_score", outcome.first_stage_scores.get(r).copied().flatten())?;
+        let continued = race.cuts(restarts, generations) && run.history.len() > race_generations + 1;
+        e.set_item("continued_seed", if continued { Some(race_seed(seed, r)) } else { None })?;
         runs.append(e)?;
     }
     d.set_item("restarts", runs)?;

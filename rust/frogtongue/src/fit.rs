@@ -329,6 +329,13 @@ pub fn de_maximize<E: Clone>(
 pub enum DeStart<'a, E> {
     /// `opts.population` members uniform within the bounds (what [`de_maximize`] does).
     Uniform,
+    /// `opts.population` members by Latin hypercube sampling within the bounds: along each
+    /// parameter, exactly one member in each of `population` equal strata (drawn per parameter
+    /// as a random permutation of the strata, then a uniform point within each; the initial
+    /// population `scipy.optimize.differential_evolution` uses by default). A slice of the box
+    /// one stratum wide (where the fit's HG scale lies: about 1 % of its range) always holds a
+    /// member, which a uniform draw of 32 misses about half the time.
+    LatinHypercube,
     /// `opts.population` members drawn by the closure from the run's own generator (seeded
     /// `opts.seed`, before any other draw), within the bounds, then evaluated: e.g. a known
     /// good point among random ones (DE's selection is elitist, so the result never scores
@@ -365,6 +372,22 @@ pub fn de_maximize_from<E: Clone>(
                 .collect();
             let evals = evaluate_all(&pop);
             (pop, evals, opts.population)
+        }
+        DeStart::LatinHypercube => {
+            let np = opts.population;
+            let mut pop = vec![vec![0.0; d]; np];
+            let mut strata: Vec<usize> = (0..np).collect();
+            for i in 0..d {
+                for k in (1..np).rev() {
+                    strata.swap(k, rng.random_range(0..=k));
+                }
+                for (m, x) in pop.iter_mut().enumerate() {
+                    let u = (strata[m] as f64 + rng.random::<f64>()) / np as f64;
+                    x[i] = (lower[i] + u * (upper[i] - lower[i])).min(upper[i]);
+                }
+            }
+            let evals = evaluate_all(&pop);
+            (pop, evals, np)
         }
         DeStart::Drawn(initial) => {
             let pop = initial(&mut rng);
@@ -584,6 +607,23 @@ pub fn fit_de(
     Ok(outcome(o))
 }
 
+/// [`fit_de`] from a uniform or Latin-hypercube initial population (`latin_hypercube`).
+pub fn fit_de_init(
+    problem: &FitProblem,
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+    latin_hypercube: bool,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<FitOutcome, InputError> {
+    let d = problem.n_params();
+    check_de(d, lower, upper, opts)?;
+    let mut eval_all = |xs: &[Vec<f64>]| -> Vec<Evaluation> { xs.par_iter().map(|x| problem.evaluate(x)).collect() };
+    let start = if latin_hypercube { DeStart::LatinHypercube } else { DeStart::Uniform };
+    let o = de_maximize_from(lower, upper, opts, start, &mut eval_all, &|e: &Evaluation| e.score, progress)?;
+    Ok(outcome(o))
+}
+
 fn outcome(o: DeOutcome<Evaluation>) -> FitOutcome {
     FitOutcome {
         best_x: o.best_x,
@@ -730,6 +770,71 @@ pub fn fit_de_restarts(
     polish_opts: &PolishOptions,
     progress: &mut dyn FnMut(usize, f64) -> bool,
 ) -> Result<RestartOutcome, InputError> {
+    fit_de_raced_restarts(problem, lower, upper, opts, restarts, &RaceOptions::default(), polish_opts, progress)
+}
+
+/// A race of the restarts (successive halving at the level of whole runs): every run first gets
+/// `generations` generations; then only the best `keep` of them (by score, the first of equals
+/// first) continue, each from its own population, to the runs' full `opts.generations`. A run
+/// that has settled in a poor basin (a missed tongue flip scores about 0.57 against 0.95) is
+/// plain after a few generations, and its remaining rollouts go to the runs still worth them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RaceOptions {
+    /// Each run's initial population by Latin hypercube sampling ([`DeStart::LatinHypercube`])
+    /// instead of uniform.
+    pub latin_hypercube: bool,
+    /// Generations of every run before the cut; 0 (or `opts.generations` or more): no race.
+    pub generations: usize,
+    /// Runs that continue after the cut (at least 1; all of them when `restarts` or more).
+    pub keep: usize,
+}
+
+impl RaceOptions {
+    /// Whether these settings cut any run of `restarts` runs of `generations` generations.
+    pub fn cuts(&self, restarts: usize, generations: usize) -> bool {
+        self.generations > 0 && self.generations < generations && self.keep < restarts
+    }
+
+    /// Progress calls of the runs of a [`fit_de_raced_restarts`] (before the polish): each run's
+    /// start and first-stage generations, then the continued runs' remaining generations.
+    pub fn progress_steps(&self, restarts: usize, generations: usize) -> usize {
+        if self.cuts(restarts, generations) {
+            restarts * (self.generations + 1) + self.keep * (generations - self.generations)
+        } else {
+            restarts * (generations + 1)
+        }
+    }
+
+    /// Rollouts of the runs (before the polish) at population `population`.
+    pub fn evaluations(&self, restarts: usize, generations: usize, population: usize) -> usize {
+        population * self.progress_steps(restarts, generations)
+    }
+}
+
+/// The seed of run `r`'s continuation after a race's cut (another stream than [`restart_seed`]'s,
+/// which also seeds the polish stages).
+pub fn race_seed(seed: u64, r: usize) -> u64 {
+    restart_seed(seed ^ 0xD1B5_4A32_D192_ED03, r)
+}
+
+/// [`fit_de_restarts`] with a [`RaceOptions`] race of the runs before the polish. Without a cut
+/// (`race.generations` 0, or `race.keep` >= `restarts`) it is [`fit_de_restarts`] exactly. A run
+/// cut by the race keeps its first-stage outcome in `runs`; a continued run's history and
+/// evaluations go on from its first stage. The polish then ranks all runs by score as before.
+#[allow(clippy::too_many_arguments)]
+pub fn fit_de_raced_restarts(
+    problem: &FitProblem,
+    lower: &[f64],
+    upper: &[f64],
+    opts: &DeOptions,
+    restarts: usize,
+    race: &RaceOptions,
+    polish_opts: &PolishOptions,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<RestartOutcome, InputError> {
+    if race.generations > 0 && race.keep == 0 {
+        return Err(InputError::new("race_keep", "must be >= 1 when the runs race"));
+    }
     if restarts == 0 {
         return Err(InputError::new("restarts", "must be >= 1"));
     }
@@ -750,24 +855,58 @@ pub fn fit_de_restarts(
             ),
         ));
     }
+    let raced = race.cuts(restarts, opts.generations);
+    let first_generations = if raced { race.generations } else { opts.generations };
     let mut runs: Vec<FitOutcome> = Vec::with_capacity(restarts);
     let mut stopped = false;
     for r in 0..restarts {
-        let o = DeOptions { seed: restart_seed(opts.seed, r), ..*opts };
+        let o = DeOptions { seed: restart_seed(opts.seed, r), generations: first_generations, ..*opts };
         let before = runs.iter().map(|f| f.best.score).fold(f64::NEG_INFINITY, f64::max);
-        let offset = r * (opts.generations + 1);
+        let offset = r * (first_generations + 1);
         let mut inner = |g: usize, best: f64| {
             let go = progress(offset + g, before.max(best));
             stopped |= !go;
             go
         };
-        runs.push(fit_de(problem, lower, upper, &o, &mut inner)?);
+        runs.push(fit_de_init(problem, lower, upper, &o, race.latin_hypercube, &mut inner)?);
         if stopped {
             break;
         }
     }
+    if raced && !stopped {
+        let mut order: Vec<usize> = (0..runs.len()).collect();
+        order.sort_by(|&a, &b| runs[b].best.score.total_cmp(&runs[a].best.score));
+        order.truncate(race.keep);
+        // The continued runs in restart order (the order does not change what each one does).
+        order.sort_unstable();
+        let rest = opts.generations - race.generations;
+        let mut off = restarts * (first_generations + 1);
+        for &r in &order {
+            let o = DeOptions { seed: race_seed(opts.seed, r), generations: rest, ..*opts };
+            let before = runs.iter().map(|f| f.best.score).fold(f64::NEG_INFINITY, f64::max);
+            let mut inner = |g: usize, best: f64| {
+                // g = 0 is the continued run's start, already reported as its first stage's end
+                let go = if g == 0 { true } else { progress(off + g - 1, before.max(best)) };
+                stopped |= !go;
+                go
+            };
+            let start = DeStart::Evaluated(runs[r].population.clone(), runs[r].population_evals.clone());
+            let mut eval_all =
+                |xs: &[Vec<f64>]| -> Vec<Evaluation> { xs.par_iter().map(|x| problem.evaluate(x)).collect() };
+            let d = de_maximize_from(lower, upper, &o, start, &mut eval_all, &|e: &Evaluation| e.score, &mut inner)?;
+            let run = &runs[r];
+            let mut history = run.history.clone();
+            history.extend_from_slice(&d.history[1..]);
+            let evaluations = run.evaluations + d.evaluations;
+            runs[r] = FitOutcome { history, evaluations, ..outcome(d) };
+            off += rest;
+            if stopped {
+                break;
+            }
+        }
+    }
     let best = (0..runs.len()).fold(0, |b, i| if runs[i].best.score > runs[b].best.score { i } else { b });
-    let offset = restarts * (opts.generations + 1);
+    let offset = race.progress_steps(restarts, opts.generations);
     if polish_opts.evaluations == 0 || stopped {
         let polished = runs[best].clone();
         return Ok(RestartOutcome { runs, best, first_stage_scores: vec![], polished, polish_evaluations: 0 });
@@ -903,6 +1042,90 @@ mod tests {
         let q = fit_de_restarts(&p, &lo, &hi, &opts, 3, &po, &mut |_, _| true).unwrap();
         assert!(q.best_run().best.score >= q.runs[q.best].best.score, "the polish never loses");
         assert_eq!(q.evaluations(), 3 * 4 * 2 + 24);
+    }
+
+    #[test]
+    fn a_race_continues_only_the_best_runs_and_without_a_cut_is_the_plain_restarts() {
+        let p = self_generated(&X_TRUE);
+        let (lo, hi) = (LO, HI);
+        let opts = DeOptions {
+            population: 6,
+            generations: 5,
+            seed: 3,
+            strategy: DeStrategy::Best1Bin,
+            ..DeOptions::default()
+        };
+        let po = PolishOptions { evaluations: 12, members: 4, strategy: None, ..PolishOptions::default() };
+        let plain = fit_de_restarts(&p, &lo, &hi, &opts, 4, &po, &mut |_, _| true).unwrap();
+        for no_cut in [
+            RaceOptions::default(),
+            RaceOptions { generations: 2, keep: 4, ..RaceOptions::default() },
+            RaceOptions { generations: 5, keep: 1, ..RaceOptions::default() },
+        ] {
+            assert!(!no_cut.cuts(4, 5));
+            let q = fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &no_cut, &po, &mut |_, _| true).unwrap();
+            assert_eq!(q, plain, "{no_cut:?}");
+        }
+        let race = RaceOptions { generations: 2, keep: 2, ..RaceOptions::default() };
+        let mut calls = vec![];
+        let q = fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &race, &PolishOptions::default(), &mut |g, _| {
+            calls.push(g);
+            true
+        })
+        .unwrap();
+        assert_eq!(q.evaluations(), race.evaluations(4, 5, 6));
+        assert_eq!(q.evaluations(), 6 * (4 * 3 + 2 * 3));
+        assert_eq!(calls, (0..race.progress_steps(4, 5)).collect::<Vec<_>>(), "one progress call per generation");
+        // Every run's first stage is the plain run of 2 generations; the two best of them go on.
+        let first: Vec<FitOutcome> = (0..4)
+            .map(|r| {
+                let o = DeOptions { seed: restart_seed(3, r), generations: 2, ..opts };
+                fit_de(&p, &lo, &hi, &o, &mut |_, _| true).unwrap()
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..4).collect();
+        order.sort_by(|&a, &b| first[b].best.score.total_cmp(&first[a].best.score));
+        for (r, (run, f)) in q.runs.iter().zip(&first).enumerate() {
+            if order[..2].contains(&r) {
+                assert_eq!(run.history.len(), 6, "run {r} continued to 5 generations");
+                assert_eq!(run.history[..3], f.history[..], "run {r} goes on from its first stage");
+                assert_eq!(run.evaluations, 6 * 6);
+                assert!(run.best.score >= f.best.score);
+            } else {
+                assert_eq!(run, f, "run {r} was cut after its first stage");
+            }
+        }
+        assert_eq!(
+            q,
+            fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &race, &PolishOptions::default(), &mut |_, _| true).unwrap()
+        );
+        let bad = RaceOptions { generations: 2, keep: 0, ..RaceOptions::default() };
+        assert!(fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &bad, &po, &mut |_, _| true).is_err());
+    }
+
+    #[test]
+    fn a_latin_hypercube_start_puts_one_member_in_each_stratum_of_every_parameter() {
+        let p = self_generated(&X_TRUE);
+        let (lo, hi) = (LO, HI);
+        let opts = DeOptions { population: 16, generations: 0, seed: 9, ..DeOptions::default() };
+        let a = fit_de_init(&p, &lo, &hi, &opts, true, &mut |_, _| true).unwrap();
+        assert_eq!(a, fit_de_init(&p, &lo, &hi, &opts, true, &mut |_, _| true).unwrap(), "deterministic");
+        assert_eq!(a.population.len(), 16);
+        for i in 0..6 {
+            let mut strata: Vec<usize> = a
+                .population
+                .iter()
+                .map(|x| {
+                    assert!(x[i] >= lo[i] && x[i] <= hi[i]);
+                    (((x[i] - lo[i]) / (hi[i] - lo[i])) * 16.0).floor().min(15.0) as usize
+                })
+                .collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..16).collect::<Vec<_>>(), "parameter {i}");
+        }
+        let u = fit_de_init(&p, &lo, &hi, &opts, false, &mut |_, _| true).unwrap();
+        assert_eq!(u, fit_de(&p, &lo, &hi, &opts, &mut |_, _| true).unwrap(), "false: the uniform start");
+        assert_ne!(u.population, a.population);
     }
 
     #[test]
