@@ -20,6 +20,7 @@ from __future__ import annotations
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
+from frogtongue.fit import tongue_excursion_series_m
 
 #: What :func:`strike_features` returns, in order.
 FEATURES = ("peak_gape_rad", "tongue_tip_max_x_m", "tongue_tip_min_y_m", "time_of_tongue_tip_max_x_s")
@@ -47,7 +48,7 @@ def whole_strike_features(trial) -> np.ndarray:
     tip = np.asarray(trial.tongue_tip_xy_m, dtype=float)
     ok = np.isfinite(gape) & np.all(np.isfinite(tip), axis=1)
     t, gape, tip = t[ok], gape[ok], tip[ok]
-    exc = np.hypot(tip[:, 0] - tip[0, 0], tip[:, 1] - tip[0, 1])
+    exc = tongue_excursion_series_m(tip)
 
     def first_below_half(v):
         k = int(np.argmax(v))

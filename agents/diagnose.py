@@ -54,7 +54,7 @@ def strike_outcome(ro: dict, trial) -> dict:
     ``final_gape_rad`` and ``final_gape_target_rad`` (the episode's last sample and the reference
     there), ``lost`` (return below :data:`LOST_RETURN`) and ``outcome``.
     """
-    from frogtongue.fit import tongue_excursion_m
+    from frogtongue.fit import tongue_excursion_m, tongue_excursion_series_m
 
     t = np.asarray(ro["time_s"], dtype=float)
     tip = np.asarray(ro["tongue_tip_xy_m"], dtype=float)
@@ -67,7 +67,7 @@ def strike_outcome(ro: dict, trial) -> dict:
     here = np.column_stack([np.interp(tt[ok], t, tip[:, 0]), np.interp(tt[ok], t, tip[:, 1])])
     err = np.hypot(*(here - ref[ok]).T)
     r = ref[ok]
-    peak = int(np.argmax(np.hypot(r[:, 0] - r[0, 0], r[:, 1] - r[0, 1])))
+    peak = int(np.argmax(tongue_excursion_series_m(r)))
     outward = float(np.mean(err[:peak + 1]))
     back = float(np.mean(err[peak + 1:])) if peak + 1 < len(err) else 0.0
     if outward > FLIP_MISSED_MIN_OUTWARD_ERROR_M:
