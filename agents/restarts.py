@@ -99,12 +99,13 @@ class OwnStateRestarts(VecEnvWrapper):
     ``settings``: :func:`parse_spec`'s settings; ``seed``: the run's seed. ``snapshots`` and
     ``restarts`` count what it did (``agents.train`` records them in ``train.json``).
 
-    It reads the adapter's batch driver (steps, trials, tips, states) and draws from its per-env
-    reset generators, so it wraps a ``FrogtongueSB3VecEnv`` directly and nothing else.
+    It reads the adapter's batch (``FrogtongueSB3VecEnv.batch``: steps, trials, tips, states),
+    draws from its per-env reset generators (``reset_generator``) and restarts through
+    ``restart_from``, so it wraps a ``FrogtongueSB3VecEnv`` directly and nothing else.
     """
 
     def __init__(self, venv, settings: Mapping, seed: int) -> None:
-        driver = getattr(venv, "_driver", None)
+        driver = getattr(venv, "batch", None)
         if driver is None or driver.setup.task != "track":
             raise ValueError("own_state_restarts: needs a tracking env (TongueTrack) as a FrogtongueSB3VecEnv")
         super().__init__(venv)
@@ -144,20 +145,11 @@ class OwnStateRestarts(VecEnvWrapper):
         if not self._buffer or self.settings["probability"] <= 0.0:
             return  # (at probability 0 the env's own draws stay untouched: the unwrapped episodes)
         v = self.venv
-        rng = v._rngs[i]
+        rng = v.reset_generator(i)
         if rng.uniform() >= self.settings["probability"]:
             return
         state = self._buffer[int(rng.integers(len(self._buffer)))]
-        d = self._driver
-        d.set_state(i, state)
-        ref = d.trial_of_env[i]
-        s = d.setup
-        info = dict(v.reset_infos[i])
-        info["trial_id"] = s.trials[ref].id
-        info["sim_time_s"] = float(s.reference_start_s[ref] + int(state["step"]) * s.control_dt_s)
-        info["restarted"] = True
-        v.reset_infos[i] = info
-        obs[i] = d.obs[i]
+        obs[i] = v.restart_from(i, state)
         self.restarts += 1
 
     def reset(self):

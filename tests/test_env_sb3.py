@@ -88,6 +88,29 @@ def test_get_attr_set_attr_env_method():
     assert v.get_attr("plant", indices=0)[0].n_segments == 4
 
 
+def test_restart_from_continues_a_new_episode_from_a_snapshot_with_its_info():
+    v = FrogtongueSB3VecEnv("frogtongue/TongueTrack-v1", num_envs=2)
+    assert v.reset_generator(0) is None, "no generator before the first reset"
+    v.seed(3)
+    v.reset()
+    assert isinstance(v.reset_generator(1), np.random.Generator)
+    for _ in range(7):
+        v.step(np.zeros((2, 3), np.float32))
+    b = v.batch
+    assert int(b.step_of_env[0]) == 7
+    state, obs7, tip7 = b.get_state(0), b.obs[0].copy(), b.tip(0)
+    trial = b.setup.trials[b.trial_of_env[0]].id
+    v.reset()
+    obs = v.restart_from(1, state)
+    assert np.array_equal(obs, obs7) and np.array_equal(b.obs[1], obs7)
+    assert int(b.step_of_env[1]) == 7 and b.tip(1) == tip7
+    info = v.reset_infos[1]
+    assert info["restarted"] is True and info["trial_id"] == trial
+    ref = b.trial_of_env[1]
+    assert info["sim_time_s"] == float(b.setup.reference_start_s[ref] + 7 * b.setup.control_dt_s)
+    assert "restarted" not in v.reset_infos[0]
+
+
 def test_works_under_vecmonitor_and_vecnormalize_with_ppo(tmp_path):
     venv = VecNormalize(VecMonitor(FrogtongueSB3VecEnv("frogtongue/TongueTrack-v0", num_envs=4)),
                         clip_obs=10.0, clip_reward=10.0, gamma=0.99)

@@ -180,6 +180,36 @@ class FrogtongueSB3VecEnv(VecEnv):
             self.reset_infos[i] = d.reset_env(int(i), self._rngs[i], None)
         return d.obs.copy(), rewards, dones, infos
 
+    # -- For wrappers that steer episodes (agents.restarts) ------------------------------------
+    @property
+    def batch(self) -> BatchDriver:
+        """The native batch behind the adapter: per env, its control step since the reset
+        (``step_of_env``), its reference trial's index (``trial_of_env``; ``setup.trials`` and
+        ``setup.reference_targets`` by that index), its tongue tip (``tip(i)``), ``get_state(i)``
+        and the observations (``obs``). Read it; step and reset through the VecEnv."""
+        return self._driver
+
+    def reset_generator(self, i: int) -> Optional[np.random.Generator]:
+        """Env ``i``'s own reset generator (None before its first reset): a wrapper's draws about
+        env i's episodes come from it, so they follow the env's seed."""
+        return self._rngs[i]
+
+    def restart_from(self, i: int, state: dict) -> np.ndarray:
+        """Continue env ``i``'s new episode from ``state`` (a ``get_state`` snapshot of a tracking
+        env) instead of where its reset put it. Call it right after the reset (SB3's reset in
+        ``step_wait``, or ``reset()``). Its reset info gets the snapshot's ``trial_id`` and
+        ``sim_time_s`` and ``restarted: True``. Returns its observation."""
+        d = self._driver
+        d.set_state(i, state)
+        ref = d.trial_of_env[i]
+        s = d.setup
+        info = dict(self.reset_infos[i])
+        info["trial_id"] = s.trials[ref].id
+        info["sim_time_s"] = float(s.reference_start_s[ref] + int(state["step"]) * s.control_dt_s)
+        info["restarted"] = True
+        self.reset_infos[i] = info
+        return d.obs[i].copy()
+
     def close(self) -> None:
         pass
 
