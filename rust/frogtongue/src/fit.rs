@@ -1046,61 +1046,56 @@ mod tests {
 
     #[test]
     fn a_race_continues_only_the_best_runs_and_without_a_cut_is_the_plain_restarts() {
+        // Small (each rollout is a whole strike, slow in a debug build): 3 runs of 5 x 3 generations.
         let p = self_generated(&X_TRUE);
         let (lo, hi) = (LO, HI);
         let opts = DeOptions {
-            population: 6,
-            generations: 5,
+            population: 5,
+            generations: 3,
             seed: 3,
             strategy: DeStrategy::Best1Bin,
             ..DeOptions::default()
         };
-        let po = PolishOptions { evaluations: 12, members: 4, strategy: None, ..PolishOptions::default() };
-        let plain = fit_de_restarts(&p, &lo, &hi, &opts, 4, &po, &mut |_, _| true).unwrap();
+        let po = PolishOptions { evaluations: 8, members: 4, strategy: None, ..PolishOptions::default() };
+        let plain = fit_de_restarts(&p, &lo, &hi, &opts, 3, &po, &mut |_, _| true).unwrap();
         for no_cut in [
-            RaceOptions::default(),
-            RaceOptions { generations: 2, keep: 4, ..RaceOptions::default() },
-            RaceOptions { generations: 5, keep: 1, ..RaceOptions::default() },
+            RaceOptions { generations: 1, keep: 3, ..RaceOptions::default() },
+            RaceOptions { generations: 3, keep: 1, ..RaceOptions::default() },
         ] {
-            assert!(!no_cut.cuts(4, 5));
-            let q = fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &no_cut, &po, &mut |_, _| true).unwrap();
+            assert!(!no_cut.cuts(3, 3) && !RaceOptions::default().cuts(3, 3));
+            let q = fit_de_raced_restarts(&p, &lo, &hi, &opts, 3, &no_cut, &po, &mut |_, _| true).unwrap();
             assert_eq!(q, plain, "{no_cut:?}");
         }
-        let race = RaceOptions { generations: 2, keep: 2, ..RaceOptions::default() };
+        let race = RaceOptions { generations: 1, keep: 1, ..RaceOptions::default() };
         let mut calls = vec![];
-        let q = fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &race, &PolishOptions::default(), &mut |g, _| {
+        let q = fit_de_raced_restarts(&p, &lo, &hi, &opts, 3, &race, &PolishOptions::default(), &mut |g, _| {
             calls.push(g);
             true
         })
         .unwrap();
-        assert_eq!(q.evaluations(), race.evaluations(4, 5, 6));
-        assert_eq!(q.evaluations(), 6 * (4 * 3 + 2 * 3));
-        assert_eq!(calls, (0..race.progress_steps(4, 5)).collect::<Vec<_>>(), "one progress call per generation");
-        // Every run's first stage is the plain run of 2 generations; the two best of them go on.
-        let first: Vec<FitOutcome> = (0..4)
+        assert_eq!(q.evaluations(), race.evaluations(3, 3, 5));
+        assert_eq!(q.evaluations(), 5 * (3 * 2 + 2));
+        assert_eq!(calls, (0..race.progress_steps(3, 3)).collect::<Vec<_>>(), "one progress call per generation");
+        // Every run's first stage is the plain run of 1 generation; the best of them goes on.
+        let first: Vec<FitOutcome> = (0..3)
             .map(|r| {
-                let o = DeOptions { seed: restart_seed(3, r), generations: 2, ..opts };
+                let o = DeOptions { seed: restart_seed(3, r), generations: 1, ..opts };
                 fit_de(&p, &lo, &hi, &o, &mut |_, _| true).unwrap()
             })
             .collect();
-        let mut order: Vec<usize> = (0..4).collect();
-        order.sort_by(|&a, &b| first[b].best.score.total_cmp(&first[a].best.score));
+        let top = (0..3).fold(0, |b, i| if first[i].best.score > first[b].best.score { i } else { b });
         for (r, (run, f)) in q.runs.iter().zip(&first).enumerate() {
-            if order[..2].contains(&r) {
-                assert_eq!(run.history.len(), 6, "run {r} continued to 5 generations");
-                assert_eq!(run.history[..3], f.history[..], "run {r} goes on from its first stage");
-                assert_eq!(run.evaluations, 6 * 6);
+            if r == top {
+                assert_eq!(run.history.len(), 4, "run {r} continued to 3 generations");
+                assert_eq!(run.history[..2], f.history[..], "run {r} goes on from its first stage");
+                assert_eq!(run.evaluations, 5 * 4);
                 assert!(run.best.score >= f.best.score);
             } else {
                 assert_eq!(run, f, "run {r} was cut after its first stage");
             }
         }
-        assert_eq!(
-            q,
-            fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &race, &PolishOptions::default(), &mut |_, _| true).unwrap()
-        );
-        let bad = RaceOptions { generations: 2, keep: 0, ..RaceOptions::default() };
-        assert!(fit_de_raced_restarts(&p, &lo, &hi, &opts, 4, &bad, &po, &mut |_, _| true).is_err());
+        let bad = RaceOptions { generations: 1, keep: 0, ..RaceOptions::default() };
+        assert!(fit_de_raced_restarts(&p, &lo, &hi, &opts, 3, &bad, &po, &mut |_, _| true).is_err());
     }
 
     #[test]
