@@ -365,7 +365,11 @@ def fit_trial(trial: Trial, plant: Optional[Plant] = None, *, bounds: Union[str,
                 "dt_s": dt_s, "closing_duration_s": closing_duration_s, "weights": dict(zip(SERIES, w)),
                 "rmse_weight": rmse_weight, "lowpass_hz": lowpass_hz,
                 "optimizer": f"differential evolution {strategy} (F {f_lo:g}" + (f"-{f_hi:g} dithered" if f_hi > f_lo else "")
-                             + f", CR {crossover:g}), independent seeded restarts, then the polish: "
+                             + f", CR {crossover:g}), independent seeded restarts"
+                             + (" from Latin-hypercube populations" if latin_hypercube else "")
+                             + (f" raced (the best {race_keep} go on after {race_generations} generations)"
+                                if 0 < race_generations < generations and race_keep < restarts else "")
+                             + ", then the polish: "
                              f"{polish_members} members from a run's best continued as a small {polish_strategy or strategy} "
                              "population" + (f", first {polish_first_stage} rollouts for each of the best {polish_runs} runs, "
                                              "then the rest for the one that scored highest" if polish_runs > 1 else
