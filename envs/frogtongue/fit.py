@@ -94,7 +94,8 @@ DEFAULT_CROSSOVER = 0.7
 DEFAULT_POLISH_STRATEGY: Optional[str] = "currenttopbest1bin"
 DEFAULT_POLISH_RUNS = 3
 #: No race of the restarts and uniform initial populations by default: both were measured against
-#: the default and did not beat it (docs/fitting.md, "Other splits of the same 4,536 rollouts").
+#: the default and did not beat it (docs/fitting.md, "A race of the restarts, and Latin-hypercube
+#: starts").
 DEFAULT_RACE_GENERATIONS = 0
 DEFAULT_RACE_KEEP = 0
 DEFAULT_LATIN_HYPERCUBE = False
