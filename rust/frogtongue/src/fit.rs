@@ -332,9 +332,10 @@ pub enum DeStart<'a, E> {
     /// `opts.population` members by Latin hypercube sampling within the bounds: along each
     /// parameter, exactly one member in each of `population` equal strata (drawn per parameter
     /// as a random permutation of the strata, then a uniform point within each; the initial
-    /// population `scipy.optimize.differential_evolution` uses by default). A slice of the box
-    /// one stratum wide (where the fit's HG scale lies: about 1 % of its range) always holds a
-    /// member, which a uniform draw of 32 misses about half the time.
+    /// population `scipy.optimize.differential_evolution` uses by default). The lowest stratum
+    /// of each parameter (where the fit's HG scale lies: about 1 % of its range) always holds a
+    /// member; a uniform draw of 32 leaves that thirty-second empty a third of the time
+    /// ((31/32)^32 ≈ 0.36).
     LatinHypercube,
     /// `opts.population` members drawn by the closure from the run's own generator (seeded
     /// `opts.seed`, before any other draw), within the bounds, then evaluated: e.g. a known
@@ -778,6 +779,7 @@ pub fn fit_de_restarts(
 /// first) continue, each from its own population, to the runs' full `opts.generations`. A run
 /// that has settled in a poor basin (a missed tongue flip scores about 0.57 against 0.95) is
 /// plain after a few generations, and its remaining rollouts go to the runs still worth them.
+/// Also how each run starts (`latin_hypercube`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RaceOptions {
     /// Each run's initial population by Latin hypercube sampling ([`DeStart::LatinHypercube`])
@@ -818,7 +820,8 @@ pub fn race_seed(seed: u64, r: usize) -> u64 {
 }
 
 /// [`fit_de_restarts`] with a [`RaceOptions`] race of the runs before the polish. Without a cut
-/// (`race.generations` 0, or `race.keep` >= `restarts`) it is [`fit_de_restarts`] exactly. A run
+/// (`race.generations` 0, or `race.keep` >= `restarts`) and with uniform starts it is
+/// [`fit_de_restarts`] exactly. A run
 /// cut by the race keeps its first-stage outcome in `runs`; a continued run's history and
 /// evaluations go on from its first stage. The polish then ranks all runs by score as before.
 #[allow(clippy::too_many_arguments)]
