@@ -601,11 +601,7 @@ pub fn fit_de(
     opts: &DeOptions,
     progress: &mut dyn FnMut(usize, f64) -> bool,
 ) -> Result<FitOutcome, InputError> {
-    let d = problem.n_params();
-    check_de(d, lower, upper, opts)?;
-    let mut eval_all = |xs: &[Vec<f64>]| -> Vec<Evaluation> { xs.par_iter().map(|x| problem.evaluate(x)).collect() };
-    let o = de_maximize(lower, upper, opts, &mut eval_all, &|e: &Evaluation| e.score, progress)?;
-    Ok(outcome(o))
+    fit_de_init(problem, lower, upper, opts, false, progress)
 }
 
 /// [`fit_de`] from a uniform or Latin-hypercube initial population (`latin_hypercube`).
